@@ -334,3 +334,28 @@ def build_loads_function(model: HumanModel, *, g: float = G, sym=ca.SX) -> ca.Fu
         ["q", "qd", "qdd", "d_b", "d_t", "M_h"],
         ["loads"],
     )
+
+
+def loads_batch(model: HumanModel, q, qd, qdd, d_b, d_t, M_h, *, g: float = G, chunk_size: int = 8192) -> np.ndarray:
+    """``loads(...).as_array()`` for large numpy batches, evaluated in cache-sized chunks.
+
+    Same formulation and result as ``loads``; chunking keeps the temporaries in cache, which is
+    faster than one pass over millions of samples. Parameters as in ``loads``; every input is
+    broadcast to the batch shape of ``q[..., 0]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 13)
+    """
+    q = np.asarray(q, dtype=float)
+    batch = q.shape[:-1]
+    n = int(np.prod(batch))
+    q2 = q.reshape(n, 6)
+    qd2 = np.broadcast_to(np.asarray(qd, dtype=float), batch + (6,)).reshape(n, 6)
+    qdd2 = np.broadcast_to(np.asarray(qdd, dtype=float), batch + (6,)).reshape(n, 6)
+    scalars = [np.broadcast_to(np.asarray(v, dtype=float), batch).reshape(n) for v in (d_b, d_t, M_h)]
+    out = np.empty((n, len(LOAD_NAMES)))
+    for start in range(0, n, chunk_size):
+        sl = slice(start, start + chunk_size)
+        out[sl] = loads(model, q2[sl], qd2[sl], qdd2[sl], *(s[sl] for s in scalars), g=g).as_array()
+    return out.reshape(batch + (len(LOAD_NAMES),))

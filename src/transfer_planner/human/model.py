@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from transfer_planner.errors import InputError
 
 SEXES = ("male", "female")
+AGE_GROUPS = ("young", "middle", "senior")
+"""Age groups of the strength data (Anderson et al. 2007: 18–25, 55–65, over 65 years)."""
 
 
 def _positive(field: str, value: float) -> None:
@@ -96,6 +98,8 @@ class HumanModel:
         Stature (m) and body mass (kg) the model was built for.
     table : str
         Name of the anthropometric table used (provenance).
+    age_group : str
+        One of ``AGE_GROUPS``; selects strength data (not used by the mechanics).
     """
 
     thigh: Link
@@ -107,10 +111,13 @@ class HumanModel:
     height_m: float = 1.75
     mass_kg: float = 70.0
     table: str = "manual"
+    age_group: str = "young"
 
     def __post_init__(self) -> None:
         if self.sex not in SEXES:
             raise InputError("sex", self.sex, f"allowed values are {', '.join(SEXES)}")
+        if self.age_group not in AGE_GROUPS:
+            raise InputError("age_group", self.age_group, f"allowed values are {', '.join(AGE_GROUPS)}")
 
     @property
     def links(self) -> tuple[Link, Link, Link, Link]:
