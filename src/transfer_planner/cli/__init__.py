@@ -15,7 +15,7 @@ import sys
 from transfer_planner.errors import InputError
 
 # Sub-command modules, in the order they appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("forces",)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,5 +45,3 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

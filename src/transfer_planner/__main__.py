@@ -1,0 +1,5 @@
+import sys
+
+from transfer_planner.cli import main
+
+sys.exit(main())

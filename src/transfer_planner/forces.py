@@ -1,0 +1,190 @@
+"""Contact-force case: one person, one posture, two contacts, one closure → loads and pressures.
+
+``ForcesScenario`` is the strict, validated description (YAML or CLI flags); ``prepare_forces``
+turns it into the model, query and closure that the CLI, the tests and the benchmarks share;
+``evaluate_forces`` returns a frozen ``ForcesResult``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from transfer_planner.errors import InputError
+from transfer_planner.human import anthropometry
+from transfer_planner.human.closures import FrictionRatio, GivenHipMoment, HipMomentClosure, LoadQuery, solve_loads
+from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, Loads, friction_utilization
+from transfer_planner.human.model import HumanModel
+from transfer_planner.human.posture import check_posture_deg, posture_to_q
+from transfer_planner.human.pressure import DEFAULT_BACK, DEFAULT_THIGH, ContactPressure, line_contact_pressure
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SubjectSpec(_Strict):
+    sex: Literal["male", "female"] = "male"
+    height_m: float = 1.75
+    mass_kg: float = 70.0
+    age_group: Literal["young", "middle", "senior"] = "young"
+    table: str = "de_leva"
+
+
+class PostureSpec(_Strict):
+    """Posture angles in degrees (trunk inclination, hip, knee, neck flexion)."""
+
+    alpha: float = 30.0
+    theta_h: float = 90.0
+    theta_k: float = 90.0
+    theta_n: float = 10.0
+
+
+class ContactSpec(_Strict):
+    """Contact distances from the hip along the upper body and the thigh, m."""
+
+    d_back: float = 0.30
+    d_thigh: float = 0.25
+
+
+class ClosureSpec(_Strict):
+    """Which equation closes the system: a given hip moment or a fixed friction ratio at one contact."""
+
+    kind: Literal["hip_moment", "friction_ratio"] = "hip_moment"
+    hip_moment_Nm: float = 0.0
+    ratio: float = 0.3
+    contact: Literal["back", "thigh"] = "back"
+
+
+class ForcesScenario(_Strict):
+    """Strict description of a contact-force case (unknown keys are errors)."""
+
+    subject: SubjectSpec = Field(default_factory=SubjectSpec)
+    posture_deg: PostureSpec = Field(default_factory=PostureSpec)
+    contacts_m: ContactSpec = Field(default_factory=ContactSpec)
+    closure: ClosureSpec = Field(default_factory=ClosureSpec)
+    mu: float = 0.5
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any]) -> "ForcesScenario":
+        """Validate a mapping; the first problem becomes a one-line ``InputError``."""
+        try:
+            return cls.model_validate(data)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            field = ".".join(str(p) for p in err["loc"]) or "scenario"
+            raise InputError(field, err.get("input"), err["msg"]) from None
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> "ForcesScenario":
+        path = Path(path)
+        if not path.is_file():
+            raise InputError("scenario", str(path), "must be an existing YAML file")
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise InputError("scenario", str(path), f"is not valid YAML ({str(exc).splitlines()[0]})") from None
+        if not isinstance(data, dict):
+            raise InputError("scenario", str(path), "must contain a mapping at the top level")
+        return cls.from_mapping(data)
+
+
+@dataclass(frozen=True, slots=True)
+class ForcesCase:
+    """What ``prepare_forces`` builds: the person, the load query and the closure."""
+
+    scenario: ForcesScenario
+    model: HumanModel
+    query: LoadQuery
+    closure: HipMomentClosure
+
+
+@dataclass(frozen=True, slots=True)
+class ForcesResult:
+    """Loads, friction utilization and contact pressures of one case (SI)."""
+
+    case: ForcesCase
+    loads: Loads
+    friction_utilization_back: float
+    friction_utilization_thigh: float
+    pressure_back: ContactPressure
+    pressure_thigh: ContactPressure
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary with units in the keys."""
+        loads = {f"{name}_{LOAD_UNITS[name].replace('*', '')}": float(getattr(self.loads, name)) for name in LOAD_NAMES}
+        out: dict[str, Any] = {"scenario": self.case.scenario.model_dump(), "loads": loads}
+        out["friction_utilization"] = {
+            "back": _finite_or_none(self.friction_utilization_back),
+            "thigh": _finite_or_none(self.friction_utilization_thigh),
+        }
+        out["pressure"] = {
+            region: {
+                "peak_kPa": float(p.peak_kPa),
+                "mean_kPa": float(p.mean_kPa),
+                "peak_mmHg": float(p.peak_mmHg),
+                "mean_mmHg": float(p.mean_mmHg),
+                "half_width_m": float(p.half_width_m),
+            }
+            for region, p in (("back", self.pressure_back), ("thigh", self.pressure_thigh))
+        }
+        return out
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def prepare_forces(scenario: ForcesScenario) -> ForcesCase:
+    """Build and validate the model, query and closure of a scenario.
+
+    Raises ``InputError`` for out-of-range subjects, postures outside the anatomical range,
+    contacts beyond the link length and a non-positive friction coefficient.
+    """
+    s = scenario.subject
+    model = anthropometry.from_subject(s.sex, s.height_m, s.mass_kg, table=s.table)
+    model = dataclasses.replace(model, age_group=s.age_group)
+    p = scenario.posture_deg
+    check_posture_deg(p.alpha, p.theta_h, p.theta_k, p.theta_n)
+    c = scenario.contacts_m
+    for field, value, link in (("contacts_m.d_back", c.d_back, model.upper_body), ("contacts_m.d_thigh", c.d_thigh, model.thigh)):
+        if not (math.isfinite(value) and 0.0 < value <= link.length_m):
+            raise InputError(field, value, f"must lie on the link: (0, {link.length_m:.3f}] m for this person")
+    if not (math.isfinite(scenario.mu) and 0.0 < scenario.mu <= 3.0):
+        raise InputError("mu", scenario.mu, "allowed range is (0, 3]")
+    q = posture_to_q(*np.radians([p.alpha, p.theta_h, p.theta_k, p.theta_n]))
+    zeros = np.zeros(6)
+    query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=c.d_back, d_t=c.d_thigh, mu=scenario.mu)
+    k = scenario.closure
+    if k.kind == "hip_moment":
+        if not math.isfinite(k.hip_moment_Nm):
+            raise InputError("closure.hip_moment_Nm", k.hip_moment_Nm, "must be finite")
+        closure: HipMomentClosure = GivenHipMoment(k.hip_moment_Nm)
+    else:
+        if not math.isfinite(k.ratio):
+            raise InputError("closure.ratio", k.ratio, "must be finite")
+        closure = FrictionRatio(k.ratio, k.contact)
+    return ForcesCase(scenario=scenario, model=model, query=query, closure=closure)
+
+
+def evaluate_forces(case: ForcesCase) -> ForcesResult:
+    """Solve the mechanics of a prepared case and derive friction utilization and pressures."""
+    result = solve_loads(case.model, case.query, case.closure)
+    loads = Loads(*(float(getattr(result, n)) for n in LOAD_NAMES))
+    mu = case.query.mu
+    surfaces = case.model.surfaces
+    return ForcesResult(
+        case=case,
+        loads=loads,
+        friction_utilization_back=float(friction_utilization(loads.N_back, loads.f_back, mu)),
+        friction_utilization_thigh=float(friction_utilization(loads.N_thigh, loads.f_thigh, mu)),
+        pressure_back=line_contact_pressure(loads.N_back, surfaces.back_width_m, DEFAULT_BACK),
+        pressure_thigh=line_contact_pressure(loads.N_thigh, surfaces.thigh_width_m, DEFAULT_THIGH),
+    )

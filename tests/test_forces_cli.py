@@ -1,0 +1,75 @@
+"""The ``forces`` command end to end: table, JSON, output file, and one-line errors (exit 2)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from transfer_planner.cli import main
+from transfer_planner.forces import ForcesScenario, evaluate_forces, prepare_forces
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "forces_default.yaml"
+
+
+def test_default_scenario_is_in_equilibrium():
+    result = evaluate_forces(prepare_forces(ForcesScenario.from_yaml(SCENARIO)))
+    loads = result.loads
+    assert loads.N_back > 0 and loads.N_thigh > 0
+    assert result.friction_utilization_back < 1 and result.friction_utilization_thigh < 1
+    # Whole-body vertical balance in statics: the contacts carry the weight (round-off only).
+    import numpy as np
+
+    from transfer_planner.conventions import G
+
+    q = result.case.query.q
+    phi3, phi1 = q[2], q[3]
+    Fz = loads.N_back * np.cos(phi3) + loads.f_back * np.sin(phi3) - loads.N_thigh * np.cos(phi1) + loads.f_thigh * np.sin(phi1)
+    assert Fz == pytest.approx(result.case.model.total_mass_kg * G, rel=1e-12)
+
+
+def test_cli_table_json_and_output(tmp_path, capsys):
+    assert main(["forces", str(SCENARIO), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "N_back" in out and "friction utilization" in out and str(tmp_path / "forces.json") in out
+    data = json.loads((tmp_path / "forces.json").read_text())
+    assert data["loads"]["M_hip_Nm"] == pytest.approx(-35.0)
+    assert main(["forces", str(SCENARIO), "--json", "--friction-ratio", "0.2"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["loads"]["f_back_N"] == pytest.approx(0.2 * payload["loads"]["N_back_N"], rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--mass-kg", "-3"], "mass_kg"),
+        (["--mass-kg", "nan"], "mass_kg"),
+        (["--height-m", "2.6"], "height_m"),
+        (["--d-back-m", "2"], "contacts_m.d_back"),
+        (["--d-thigh-m", "0"], "contacts_m.d_thigh"),
+        (["--posture-deg", "30,170,0,0"], "theta_h"),
+        (["--posture-deg", "30,90"], "--posture-deg"),
+        (["--mu", "-1"], "mu"),
+    ],
+)
+def test_bad_input_one_line_exit_2(argv, field, tmp_path, capsys):
+    assert main(["forces", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and field in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()  # nothing half-written
+
+
+def test_scenario_typo_is_an_error(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SCENARIO.read_text().replace("theta_h:", "theta_hip:"))
+    assert main(["forces", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "posture_deg.theta_hip" in err and err.count("\n") == 1
+
+
+def test_console_script_exit_code():
+    proc = subprocess.run(
+        [sys.executable, "-m", "transfer_planner.cli", "forces", "--mass-kg", "-1"], capture_output=True, text=True
+    )
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ") and "Traceback" not in proc.stderr
