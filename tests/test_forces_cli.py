@@ -73,3 +73,21 @@ def test_console_script_exit_code():
         [sys.executable, "-m", "transfer_planner.cli", "forces", "--mass-kg", "-1"], capture_output=True, text=True
     )
     assert proc.returncode == 2 and proc.stderr.startswith("error: ") and "Traceback" not in proc.stderr
+
+
+def test_support_conditioning_flags_collinear_contacts():
+    # A straight body lying flat with zero surface offsets puts the hip and both contacts on one
+    # line: the twelve equations are singular and the conditioning measure must say so.
+    import numpy as np
+
+    from transfer_planner.human.anthropometry import from_subject
+    from transfer_planner.human.mechanics import support_conditioning
+    from transfer_planner.human.model import ContactSurfaces
+    from transfer_planner.human.posture import posture_to_q
+
+    flat = posture_to_q(0.0, 0.0, 0.0, 0.0)
+    thin = from_subject("male", 1.75, 70.0, surfaces=ContactSurfaces(e_back_m=0.0, e_thigh_m=0.0, back_width_m=0.3, thigh_width_m=0.3))
+    assert support_conditioning(thin, flat, 0.3, 0.2) == pytest.approx(0.0, abs=1e-12)
+    normal = from_subject("male", 1.75, 70.0)
+    value = support_conditioning(normal, posture_to_q(*np.radians([30, 90, 90, 0])), 0.3, 0.2)
+    assert 0.5 < value <= 1.0

@@ -20,10 +20,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from transfer_planner.errors import InputError
 from transfer_planner.human import anthropometry
 from transfer_planner.human.closures import FrictionRatio, GivenHipMoment, HipMomentClosure, LoadQuery, solve_loads
-from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, Loads, friction_utilization
+from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, Loads, friction_utilization, support_conditioning
 from transfer_planner.human.model import HumanModel
 from transfer_planner.human.posture import check_posture_deg, posture_to_q
 from transfer_planner.human.pressure import DEFAULT_BACK, DEFAULT_THIGH, ContactPressure, line_contact_pressure
+
+
+MIN_SUPPORT_CONDITIONING = 1e-3
+"""Smallest sine of the angle between the two contact lever arms accepted (about 0.06 deg)."""
 
 
 class _Strict(BaseModel):
@@ -160,6 +164,13 @@ def prepare_forces(scenario: ForcesScenario) -> ForcesCase:
     if not (math.isfinite(scenario.mu) and 0.0 < scenario.mu <= 3.0):
         raise InputError("mu", scenario.mu, "allowed range is (0, 3]")
     q = posture_to_q(*np.radians([p.alpha, p.theta_h, p.theta_k, p.theta_n]))
+    conditioning = float(support_conditioning(model, q, c.d_back, c.d_thigh))
+    if conditioning < MIN_SUPPORT_CONDITIONING:
+        raise InputError(
+            "contacts_m",
+            {"d_back": c.d_back, "d_thigh": c.d_thigh},
+            f"hip and both contacts are (nearly) collinear (sin angle {conditioning:.1e} < {MIN_SUPPORT_CONDITIONING:g}); the forces are undetermined",
+        )
     zeros = np.zeros(6)
     query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=c.d_back, d_t=c.d_thigh, mu=scenario.mu)
     k = scenario.closure

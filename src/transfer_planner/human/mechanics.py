@@ -112,6 +112,34 @@ class Loads:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+def _lever_arms(model: HumanModel, c1, s1, c3, s3, d_b, d_t):
+    """Contact points relative to the hip, ``r = d u + e n``, for the back and the thigh (m)."""
+    e_b, e_t = model.surfaces.e_back_m, model.surfaces.e_thigh_m
+    return (d_b * c3 + e_b * s3, d_b * s3 - e_b * c3), (d_t * c1 - e_t * s1, d_t * s1 + e_t * c1)
+
+
+def support_conditioning(model: HumanModel, q, d_b, d_t):
+    """Sine of the angle between the hip→back-contact and hip→thigh-contact lever arms (numpy).
+
+    The twelve equations are singular when the hip and both contact points are collinear
+    (value 0): the contact forces are then undetermined and ``loads`` returns huge or
+    non-finite numbers. Values near 1 are well conditioned.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 6)
+    d_b, d_t : float or array_like, shape (...), m
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    q = np.asarray(q, dtype=float)
+    p3, p1 = q[..., 2], q[..., 3]
+    (rbx, rbz), (rtx, rtz) = _lever_arms(model, np.cos(p1), np.sin(p1), np.cos(p3), np.sin(p3), d_b, d_t)
+    return np.abs(rbx * rtz - rbz * rtx) / (np.hypot(rbx, rbz) * np.hypot(rtx, rtz))
+
+
 def loads(model: HumanModel, q, qd, qdd, d_b, d_t, M_h, *, g: float = G) -> Loads:
     """All contact, reaction and joint loads for a given hip moment.
 
@@ -142,7 +170,6 @@ def loads(model: HumanModel, q, qd, qdd, d_b, d_t, M_h, *, g: float = G) -> Load
     if not symbolic:
         d_b, d_t, M_h = (np.asarray(v, dtype=float) for v in (d_b, d_t, M_h))
     thigh, shank, upper, head = model.links
-    e_b, e_t = model.surfaces.e_back_m, model.surfaces.e_thigh_m
 
     c1, s1 = lib.cos(p1), lib.sin(p1)
     c2, s2 = lib.cos(p2), lib.sin(p2)
@@ -187,9 +214,7 @@ def loads(model: HumanModel, q, qd, qdd, d_b, d_t, M_h, *, g: float = G) -> Load
     # Whole-body force on thigh + upper body from the two contacts.
     Gx, Gz = m1ax + m3ax + Rnx + Rkx, m1az + m3az + Rnz + Rkz
 
-    # Lever arms of the contact points from the hip: r = d u + e n.
-    rbx, rbz = d_b * c3 + e_b * s3, d_b * s3 - e_b * c3
-    rtx, rtz = d_t * c1 - e_t * s1, d_t * s1 + e_t * c1
+    (rbx, rbz), (rtx, rtz) = _lever_arms(model, c1, s1, c3, s3, d_b, d_t)
     # r × F = F · w with w = (-r_z, r_x).
     wbx, wbz = -rbz, rbx
     wtx, wtz = -rtz, rtx
