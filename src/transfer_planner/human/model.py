@@ -119,6 +119,13 @@ class HumanModel:
         if self.age_group not in AGE_GROUPS:
             raise InputError("age_group", self.age_group, f"allowed values are {', '.join(AGE_GROUPS)}")
 
+    @classmethod
+    def from_subject(cls, sex: str, height_m: float, mass_kg: float, **kwargs) -> "HumanModel":
+        """Build from sex, stature (m) and body mass (kg); see ``anthropometry.from_subject``."""
+        from transfer_planner.human.anthropometry import from_subject
+
+        return from_subject(sex, height_m, mass_kg, **kwargs)
+
     @property
     def links(self) -> tuple[Link, Link, Link, Link]:
         """The links in DESIGN.md order (1 thigh, 2 shank, 3 upper body, 4 head)."""
