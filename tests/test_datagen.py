@@ -1,0 +1,227 @@
+"""Reference recruitment model, data-set generation and the ``dataset`` CLI.
+
+Tolerances: the recruitment optimum is bracketed to ``RecruitmentConfig.tol_Nm`` (1e-9 N·m); force
+balance and the friction pyramid are checked to 1e-8 N (float64 on loads of ~1e3 N); the dense scan
+may not beat the optimum by more than 1e-12 relative (criterion values ~1e-2, rounding only).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from transfer_planner.cli import main
+from transfer_planner.conventions import G
+from transfer_planner.datagen.dataset import COLUMNS, generate_dataset
+from transfer_planner.datagen.recruitment import (
+    RecruitmentConfig,
+    ReferenceRecruitment,
+    criterion,
+    pyramid_lines,
+    riener_edrich_hip_moment_Nm,
+)
+from transfer_planner.datagen.sampling import SamplingConfig, sample_states
+from transfer_planner.errors import InputError
+from transfer_planner.human.anthropometry import from_subject
+from transfer_planner.human.closures import LoadQuery, solve_loads
+from transfer_planner.human.mechanics import affine_in_hip_moment
+from transfer_planner.human.posture import posture_to_q
+
+TOL_N = 1e-8
+
+
+def _query(model, n, seed=1, mu=None):
+    s = sample_states(model, np.random.default_rng(seed), n, SamplingConfig())
+    q = posture_to_q(*(np.radians(s[k]) for k in ("alpha_deg", "theta_h_deg", "theta_k_deg", "theta_n_deg")))
+    z = np.zeros_like(q)
+    return LoadQuery(q, z, z, s["d_back_m"], s["d_thigh_m"], s["mu"] if mu is None else mu)
+
+
+def _contact_forces(q, loads):
+    """Contact force vectors on the person (DESIGN.md: F = N(-n) + f u), written out independently."""
+    p3, p1 = q[..., 2], q[..., 3]
+    n3 = np.stack([np.sin(p3), -np.cos(p3)]); u3 = np.stack([np.cos(p3), np.sin(p3)])
+    n1 = np.stack([-np.sin(p1), np.cos(p1)]); u1 = np.stack([np.cos(p1), np.sin(p1)])
+    Fb = -loads.N_back * n3 + loads.f_back * u3
+    Ft = -loads.N_thigh * n1 + loads.f_thigh * u1
+    return Fb, Ft
+
+
+@pytest.mark.parametrize("sex,h,m,age", [("male", 1.78, 80.0, "young"), ("female", 1.58, 44.0, "senior")])
+def test_optimum_balances_stays_in_pyramid_and_beats_dense_scan(sex, h, m, age):
+    model = replace(from_subject(sex, h, m), age_group=age)
+    cfg = RecruitmentConfig()
+    query = _query(model, 300)
+    affine = affine_in_hip_moment(model, query.q, query.qd, query.qdd, query.d_b, query.d_t)
+    res = ReferenceRecruitment(cfg).recruit(model, query, affine)
+    ok = res.feasible
+    assert 0.5 < ok.mean() < 1.0  # the sampled ranges contain both kinds
+
+    # loads at M* are affine.at(M*), and solve_loads with the closure gives the same
+    at = affine.at(res.M_hip)
+    assert np.allclose(at.N_back, res.loads.N_back, rtol=0, atol=TOL_N)
+    via = solve_loads(model, query, ReferenceRecruitment(cfg))
+    assert np.allclose(via.M_hip, res.M_hip, rtol=0, atol=1e-9)
+
+    # whole-body force balance (statics): contacts carry the weight
+    Fb, Ft = _contact_forces(query.q, at)
+    W = model.total_mass_kg * G
+    assert np.allclose(Fb[0] + Ft[0], 0.0, atol=TOL_N)
+    assert np.allclose(Fb[1] + Ft[1], W, atol=TOL_N)
+
+    # friction pyramid at feasible optima
+    mu = query.mu
+    for N, f in ((at.N_back, at.f_back), (at.N_thigh, at.f_thigh)):
+        assert np.all(N[ok] >= -TOL_N)
+        assert np.all(np.abs(f[ok]) <= mu[ok] * N[ok] + TOL_N)
+
+    # dense scan of the criterion over the feasible interval
+    a, b = pyramid_lines(affine, mu)
+    S_flex, S_ext = cfg.hip_strength_Nm(model)
+    with np.errstate(divide="ignore"):
+        bound = -a / b
+    lo = np.where(b > 0, bound, -np.inf).max(axis=0)
+    hi = np.where(b < 0, bound, np.inf).min(axis=0)
+    assert np.all((lo <= hi + 1e-9) == ok)
+    lo_s = np.where(np.isfinite(lo), lo, res.M_hip - 400.0)
+    hi_s = np.where(np.isfinite(hi), hi, res.M_hip + 400.0)
+    grid = lo_s[ok] + (hi_s[ok] - lo_s[ok]) * np.linspace(0.0, 1.0, 4001)[:, None]
+    args = (a[:, ok], b[:, ok], res.M_passive[ok], S_flex, S_ext, cfg.contact_strength_N, cfg.power)
+    G_scan = criterion(grid, *args)
+    G_star = criterion(res.M_hip[ok], *args)
+    assert np.all(G_star <= G_scan.min(axis=0) * (1 + 1e-12) + 1e-15)
+    assert np.all((res.M_hip[ok] >= lo[ok] - 1e-9) & (res.M_hip[ok] <= hi[ok] + 1e-9))
+    # local optimality to the stated tolerance (the exact minimiser is within tol/2 of M*)
+    eps = 1e-6
+    inner = ok & (res.M_hip - eps > lo) & (res.M_hip + eps < hi)
+    args_i = (a[:, inner], b[:, inner], res.M_passive[inner], S_flex, S_ext, cfg.contact_strength_N, cfg.power)
+    Gi = criterion(res.M_hip[inner], *args_i)
+    assert np.all(criterion(res.M_hip[inner] + eps, *args_i) >= Gi * (1 - 1e-13))
+    assert np.all(criterion(res.M_hip[inner] - eps, *args_i) >= Gi * (1 - 1e-13))
+
+
+def test_infeasible_samples_are_flagged_with_least_violation_label():
+    # Trunk at 60°, thigh near horizontal, mu = 0.02: the back contact cannot hold the trunk's
+    # downhill weight component whatever the hip moment. (A V-shaped seat — thigh raised well
+    # above the horizontal — would hold even without friction, so the thigh is kept low.)
+    model = from_subject("male", 1.70, 65.0)
+    n = 5
+    q = posture_to_q(np.radians(np.full(n, 60.0)), np.radians(np.linspace(50, 90, n)), np.radians(np.full(n, 90.0)), 0.0)
+    z = np.zeros_like(q)
+    query = LoadQuery(q, z, z, 0.35, 0.30, 0.02)
+    affine = affine_in_hip_moment(model, q, z, z, 0.35, 0.30)
+    res = ReferenceRecruitment().recruit(model, query, affine)
+    assert not res.feasible.any() and not res.success and res.status == "infeasible_samples"
+    assert np.all(np.isfinite(res.M_hip)) and np.all(res.violation_N > 0)
+    # the label minimises the maximum pyramid violation (dense scan)
+    a, b = pyramid_lines(affine, 0.02)
+    grid = res.M_hip + np.linspace(-300, 300, 60001)[:, None]
+    worst = np.max(-(a[:, None, :] + b[:, None, :] * grid[None]), axis=0)
+    assert np.all(worst.min(axis=0) >= res.violation_N - 1e-9)
+    at_label = np.max(-(a + b * res.M_hip), axis=0)
+    assert np.allclose(at_label, res.violation_N, atol=1e-6)
+    # and a sane friction coefficient makes the same postures feasible
+    assert ReferenceRecruitment().recruit(model, replace(query, mu=0.6), affine).feasible.all()
+
+
+def test_passive_moment_strength_and_bad_input():
+    # Riener & Edrich (1999) values at (hip, knee) degrees, per leg (biomechanics-facts §3.1)
+    for (h, k), want in {(0, 0): 8.6, (0, 90): 10.8, (60, 0): -15.7, (60, 90): 5.0, (90, 0): -51.4}.items():
+        assert riener_edrich_hip_moment_Nm(h, k) == pytest.approx(want, abs=0.05)
+    cfg = RecruitmentConfig()
+    assert cfg.passive_hip_moment_Nm(math.radians(60), 0.0) == pytest.approx(2 * -15.7, abs=0.1)
+    # Anderson 2007: 70 kg, 1.72 m young man, ~190 N·m extension, ~133 N·m flexion per leg
+    model = replace(from_subject("male", 1.72, 70.0), age_group="young")
+    S_flex, S_ext = cfg.hip_strength_Nm(model)
+    assert S_ext / 2 == pytest.approx(190, abs=1) and S_flex / 2 == pytest.approx(133, abs=1)
+    assert cfg.contact_strength_N == 1000.0
+    query = _query(model, 3)
+    with pytest.raises(InputError, match="mu"):
+        ReferenceRecruitment().hip_moment(model, replace(query, mu=None), None)
+    with pytest.raises(InputError):
+        ReferenceRecruitment().recruit(model, replace(query, mu=-0.1))
+    with pytest.raises(InputError):
+        RecruitmentConfig(power=0.5)
+
+
+def _read(path):
+    return pq.read_table(path / "dataset.parquet")
+
+
+def test_dataset_determinism_splits_schema(tmp_path):
+    cfg = SamplingConfig(n_subjects=30, samples_per_subject=40)
+    r1 = generate_dataset(tmp_path / "a", sampling=cfg, seed=7, progress=False, chunk_subjects=7)
+    r2 = generate_dataset(tmp_path / "b", sampling=cfg, seed=7, progress=False, chunk_subjects=7)
+    t1, t2 = _read(tmp_path / "a"), _read(tmp_path / "b")
+    assert t1.equals(t2)
+    m1 = json.loads(r1.manifest_path.read_text())
+    m2 = json.loads(r2.manifest_path.read_text())
+    assert m1["files"]["dataset.parquet"]["sha256"] == m2["files"]["dataset.parquet"]["sha256"]
+    t3 = _read(generate_dataset(tmp_path / "c", sampling=cfg, seed=8, progress=False).out_dir)
+    assert not t3.equals(t1)
+
+    d = {c: t1[c].to_numpy(zero_copy_only=False) for c in t1.column_names}
+    n = len(d["subject_id"])
+    assert n == 1200
+    # random split: 8:1:1 over samples
+    counts = {s: int((d["split_random"] == s).sum()) for s in ("train", "val", "test")}
+    assert counts == {"train": 960, "val": 120, "test": 120}
+    # subject split: whole people, disjoint, 8:1:1, stratified
+    by_split = {s: set(d["subject_id"][d["split_subject"] == s]) for s in ("train", "val", "test")}
+    assert {k: len(v) for k, v in by_split.items()} == {"train": 24, "val": 3, "test": 3}
+    assert not (by_split["train"] & by_split["val"]) and not (by_split["train"] & by_split["test"])
+    assert not (by_split["val"] & by_split["test"])
+    for s in ("val", "test"):  # stratified: each held-out split spans the three BMI classes
+        assert len(set(d["bmi_class"][d["split_subject"] == s])) == 3
+    # BMI classes 1/3 each, with BMI inside each class; sexes equal
+    for c, (lo, hi) in {"underweight": (16, 18.5), "normal": (18.5, 24), "overweight": (24, 28)}.items():
+        sel = d["bmi_class"] == c
+        assert sel.mean() == pytest.approx(1 / 3)
+        bmi = d["mass_kg"][sel] / d["height_m"][sel] ** 2
+        assert bmi.min() >= lo - 1e-9 and bmi.max() < hi
+    assert (d["sex"] == "male").mean() == pytest.approx(0.5)
+    assert d["height_m"].min() >= 1.55 and d["height_m"].max() <= 1.80
+    # every sample lies within the documented ranges
+    assert d["alpha_deg"].min() >= 0 and d["alpha_deg"].max() <= 60
+    assert d["theta_h_deg"].max() <= 120 and np.all(d["theta_h_deg"] - d["theta_k_deg"] <= 80 + 1e-9)
+    assert d["mu"].min() >= 0.2 and d["mu"].max() <= 0.6
+    # schema file lists every column, with the Parquet dtype
+    schema = json.loads(r1.schema_path.read_text())
+    listed = {c["name"]: c for c in schema["columns"]}
+    assert list(listed) == t1.column_names == [c[0] for c in COLUMNS]
+    for field in t1.schema:
+        assert listed[field.name]["dtype"] == str(field.type) and listed[field.name]["unit"]
+    assert str(t1.schema.field("subject_id").type) == "int32" and str(t1.schema.field("sex").type) == "string"
+    assert m1["counts"]["rows"] == n and m1["seed"] == 7
+
+
+def test_subject_independent_of_population_size(tmp_path):
+    small = _read(generate_dataset(tmp_path / "s", sampling=SamplingConfig(n_subjects=3, samples_per_subject=20), progress=False).out_dir)
+    big = _read(generate_dataset(tmp_path / "l", sampling=SamplingConfig(n_subjects=6, samples_per_subject=20), progress=False).out_dir)
+    cols = [c for c in small.column_names if not c.startswith("split_")]
+    assert small.select(cols).equals(big.select(cols).slice(0, 60))
+
+
+def test_cli_writes_files_and_rejects_bad_flags(tmp_path, capsys):
+    out = tmp_path / "ds"
+    rc = main(["dataset", "--out", str(out), "--subjects", "3", "--samples-per-subject", "10", "--no-progress"])
+    assert rc == 0
+    printed = capsys.readouterr().out
+    for name in ("dataset.parquet", "schema.json", "manifest.json"):
+        assert (out / name).is_file() and name in printed
+    for flags in (["--subjects", "0"], ["--samples-per-subject", "-5"], ["--seed", "-1"], ["--table", "no_such_table"]):
+        bad = tmp_path / "bad"
+        rc = main(["dataset", "--out", str(bad), *flags, "--no-progress"])
+        err = capsys.readouterr().err
+        assert rc == 2
+        assert len(err.strip().splitlines()) == 1 and flags[0] in err
+        assert not bad.exists()
+    # a run failing mid-way (table without female rows) leaves nothing behind either
+    rc = main(["dataset", "--out", str(tmp_path / "bad"), "--subjects", "6", "--samples-per-subject", "5", "--table", "zatsiorsky", "--no-progress"])
+    assert rc == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]
