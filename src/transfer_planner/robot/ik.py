@@ -1,0 +1,545 @@
+"""Support-pose inverse kinematics: put both forearm pads under the patient's support points.
+
+Problem (describe → solve → result)
+-----------------------------------
+Given the back and thigh support points (patient sagittal plane, ``(x, z)`` in m) and the patient's
+placement in the robot frame (hip position, head towards robot ``+y`` or ``-y``), find torso and arm
+joints such that for each arm, with ``p``, ``a = R[:, 0]`` the pad centre and forearm axis, ``d`` the
+robot ``+x`` axis and ``c = s - (0, 0, radius)`` the point of the forearm axis right below the
+support point ``s``:
+
+* the forearm is horizontal and perpendicular to the patient's sagittal plane: ``a = d``
+  (two equations, plus ``a . d > 0`` so the forearm points forward);
+* the forearm axis passes through ``c`` (two equations), so ``s`` lies on top of the cylinder;
+* ``s`` projects inside the pad: ``|(p - c) . d| <= length / 2 - pad_margin_m``;
+* joint positions within their limits.
+
+The base is **not** moved: its joints (and every joint that does not move a pad, e.g. the wrists)
+are taken from ``q_start`` (default: the comfortable configuration with the base at zero), so the
+support points are reached with torso + arms from where the base stands. Placing the base is the
+planner's job (it is a decision variable of the NLP).
+
+Redundancy (2 torso + 2 × 4 arm joints for 8 equations) is resolved by minimizing
+
+``f(q) = sum_i w_i ((q_i - q_comfort_i) / range_i)^2 + w_lim sum_i ((q_i - mid_i) / (range_i / 2))^8``
+
+(distance to the comfortable configuration named in the side file, torso joints weighted
+``weight_torso``, arm joints ``weight_arm``, plus a joint-limit-distance term that is negligible
+mid-range and steep near the limits). Solver: scipy SLSQP with analytic gradients from a few
+deterministic starts, then Gauss-Newton polishing of the equality residuals to ~1e-12.
+
+Unreachable targets are reported by name: a bounded least-squares fit of the same residuals, with
+priority on one arm, gives how far that arm's support point is from its closest reachable forearm
+placement; arms that cannot reach even with priority are named (both, with the joint fit's
+distances, if each is reachable alone but not together), e.g.
+``left arm: back support at (0.600, 0.350, 1.600) m is 0.123 m beyond reach``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import logging
+import math
+import time
+import types
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from scipy import optimize
+
+from transfer_planner.errors import InputError, TransferPlannerError
+from transfer_planner.robot.kinematics import frame_kinematics, frame_pose
+from transfer_planner.robot.model import SIDES, RobotModel
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "IKSettings",
+    "IKStatus",
+    "PatientPlacement",
+    "SupportIKResult",
+    "UnreachableError",
+    "solve_pad_ik",
+    "solve_support_ik",
+    "support_points_robot",
+]
+
+
+class UnreachableError(TransferPlannerError):
+    """A support point cannot be reached by a forearm (raised by ``SupportIKResult.raise_for_status``)."""
+
+
+class IKStatus(enum.Enum):
+    """Outcome of a support-pose IK solve."""
+
+    SOLVED = "solved"
+    UNREACHABLE = "unreachable"
+    NOT_CONVERGED = "not_converged"
+
+
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class PatientPlacement:
+    """Where the patient lies relative to the robot.
+
+    Attributes
+    ----------
+    hip_robot_m : tuple of float, shape (3,)
+        Patient hip joint in the robot (``base_link``) frame, m.
+    head_side : int
+        ``+1``: the head points to robot ``+y`` (patient ``x`` = robot ``+y``); ``-1``: to ``-y``.
+    hip_patient_m : tuple of float, shape (2,)
+        The hip's ``(x, z)`` in the patient coordinates the support points are given in, m
+        (default ``(0, 0)``: support points relative to the hip).
+    """
+
+    hip_robot_m: tuple[float, float, float]
+    head_side: int
+    hip_patient_m: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self):
+        hip = np.asarray(self.hip_robot_m, dtype=float)
+        if hip.shape != (3,) or not np.all(np.isfinite(hip)):
+            raise InputError("placement.hip_robot_m", self.hip_robot_m, "expected 3 finite numbers (x, y, z) in m")
+        if self.head_side not in (1, -1):
+            raise InputError("placement.head_side", self.head_side, "expected +1 (head to robot +y) or -1 (to -y)")
+        hp = np.asarray(self.hip_patient_m, dtype=float)
+        if hp.shape != (2,) or not np.all(np.isfinite(hp)):
+            raise InputError("placement.hip_patient_m", self.hip_patient_m, "expected 2 finite numbers (x, z) in m")
+        object.__setattr__(self, "hip_robot_m", tuple(float(x) for x in hip))
+        object.__setattr__(self, "hip_patient_m", tuple(float(x) for x in hp))
+
+    def to_robot(self, point_patient_m) -> np.ndarray:
+        """Map a patient-plane point ``(x, z)`` (m) to the robot frame, shape (3,) (m)."""
+        x, z = _point2("support", point_patient_m)
+        hx, hz = self.hip_patient_m
+        hip = np.asarray(self.hip_robot_m)
+        return hip + np.array([0.0, self.head_side * (x - hx), z - hz])
+
+
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class IKSettings:
+    """How to solve the support-pose IK.
+
+    Attributes
+    ----------
+    weight_torso, weight_arm : float
+        Weights of the distance to the comfortable configuration (per normalized joint).
+    weight_limits : float
+        Weight of the joint-limit-distance term.
+    pad_margin_m : float
+        The support point must lie at least this far inside each end of the pad, m.
+    tol_m, tol_rad : float
+        Acceptance tolerances on the support offset (m) and forearm-axis angle (rad).
+    max_iter : int
+        SLSQP iterations per start.
+    n_starts : int
+        Number of deterministic starts tried before declaring failure (1-4).
+    comfort : str, optional
+        Named configuration to stay close to; default the model's ``comfort``.
+    """
+
+    weight_torso: float = 4.0
+    weight_arm: float = 1.0
+    weight_limits: float = 0.1
+    pad_margin_m: float = 0.05
+    tol_m: float = 1e-9
+    tol_rad: float = 1e-9
+    max_iter: int = 200
+    n_starts: int = 4
+    comfort: str | None = None
+
+    def __post_init__(self):
+        for name in ("weight_torso", "weight_arm", "weight_limits", "pad_margin_m"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise InputError(f"IKSettings.{name}", getattr(self, name), "must be finite and >= 0")
+        if not (self.tol_m > 0 and self.tol_rad > 0):
+            raise InputError("IKSettings.tol", (self.tol_m, self.tol_rad), "tolerances must be > 0")
+        if not (1 <= self.n_starts <= 4 and self.max_iter >= 1):
+            raise InputError("IKSettings.n_starts", self.n_starts, "n_starts in [1, 4], max_iter >= 1")
+
+
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class SupportIKResult:
+    """Result of a support-pose IK solve.
+
+    Attributes
+    ----------
+    success : bool
+    status : IKStatus
+    message : str
+        One line; names the arm, the support and how far it is out of reach on failure.
+    q : ndarray, shape (n_dof,)
+        Solution (or the closest configuration found), rad or m.
+    residuals : Mapping[str, float]
+        Constraint violations by name, all ``>= 0`` (0 = satisfied):
+        ``robot/<side>/forearm_axis`` (rad), ``robot/<side>/support_offset`` (m),
+        ``robot/<side>/support_outside_pad`` (m), ``robot/joint_limits`` (rad or m).
+    distance_m : Mapping[str, float]
+        Per side, how far the support point is from the closest reachable placement, m (0 if solved).
+    arm_support : Mapping[str, str]
+        Which support each arm takes (``left``/``right`` -> label such as ``back``/``thigh``).
+    supports_robot_m : Mapping[str, ndarray]
+        Support point per side in the robot frame, shape (3,), m.
+    objective : float
+        Redundancy criterion ``f(q)`` at ``q``.
+    nit : int
+        SLSQP iterations over all starts.
+    solve_time_s : float
+    """
+
+    success: bool
+    status: IKStatus
+    message: str
+    q: np.ndarray
+    residuals: Mapping[str, float]
+    distance_m: Mapping[str, float]
+    arm_support: Mapping[str, str]
+    supports_robot_m: Mapping[str, np.ndarray]
+    objective: float
+    nit: int
+    solve_time_s: float
+
+    def raise_for_status(self) -> SupportIKResult:
+        """Return ``self`` if solved, else raise :class:`UnreachableError` with ``message``."""
+        if not self.success:
+            raise UnreachableError(self.message)
+        return self
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _point2(field, value) -> tuple[float, float]:
+    a = np.asarray(value, dtype=float)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise InputError(field, value, "expected 2 finite numbers (x, z) in m, patient coordinates")
+    return float(a[0]), float(a[1])
+
+
+def support_points_robot(back_patient_m, thigh_patient_m, placement: PatientPlacement) -> dict:
+    """Assign the two support points to the arms and express them in the robot frame.
+
+    The arm on the patient's head side takes the back support: the support with the larger robot
+    ``y`` goes to the left arm.
+
+    Parameters
+    ----------
+    back_patient_m, thigh_patient_m : array_like, shape (2,)
+        Support points ``(x, z)`` in patient coordinates, m.
+    placement : PatientPlacement
+
+    Returns
+    -------
+    dict
+        ``side -> (label, point (3,) in m)`` with label ``"back"`` or ``"thigh"``.
+    """
+    back = placement.to_robot(_point2("back_patient_m", back_patient_m))
+    thigh = placement.to_robot(_point2("thigh_patient_m", thigh_patient_m))
+    if abs(back[1] - thigh[1]) < 1e-6:
+        raise InputError("support points", (tuple(back_patient_m), tuple(thigh_patient_m)),
+                         "back and thigh supports must differ along the patient's x axis")
+    if back[1] > thigh[1]:
+        return {"left": ("back", back), "right": ("thigh", thigh)}
+    return {"left": ("thigh", thigh), "right": ("back", back)}
+
+
+def solve_support_ik(model: RobotModel, back_patient_m, thigh_patient_m, placement: PatientPlacement,
+                     *, q_start=None, settings: IKSettings | None = None,
+                     kinematics: Callable | None = None) -> SupportIKResult:
+    """Support-pose IK from patient-plane support points (see the module docstring).
+
+    Parameters
+    ----------
+    model : RobotModel
+    back_patient_m, thigh_patient_m : array_like, shape (2,)
+        Back and thigh support points ``(x, z)``, patient coordinates, m.
+    placement : PatientPlacement
+        Patient hip in the robot frame and head side.
+    q_start : array_like, shape (n_dof,), optional
+        Base pose and the joints the IK does not move; also the first start. Default: the
+        comfortable configuration with the base at zero.
+    settings : IKSettings, optional
+    kinematics : callable, optional
+        ``q -> {pad_frame: (p, R, J)}`` replacing :func:`frame_kinematics` (benchmarks, tests).
+
+    Returns
+    -------
+    SupportIKResult
+    """
+    assigned = support_points_robot(back_patient_m, thigh_patient_m, placement)
+    return solve_pad_ik(model, {s: assigned[s][1] for s in SIDES}, labels={s: assigned[s][0] for s in SIDES},
+                        q_start=q_start, settings=settings, kinematics=kinematics)
+
+
+class _Problem:
+    """The IK problem in the active joints ``x`` (no solver state besides a small cache)."""
+
+    def __init__(self, model, supports_robot, q_start, settings, kinematics):
+        self.model, self.settings = model, settings
+        self.frames = [model.pads[s].frame for s in SIDES]
+        self.kin = kinematics or (lambda q: frame_kinematics(model, q, self.frames))
+        movable = set()
+        for f in self.frames:
+            movable.update(int(model.node_q_index[i]) for i in model.ancestors(f) if model.node_q_index[i] >= 0)
+        base = set(model.group_indices("base").tolist())
+        self.active = np.array(sorted(movable - base), dtype=int)
+        self.q_fixed = np.array(q_start, dtype=float)
+        comfort = model.configuration(settings.comfort or model.comfort)
+        self.lo, self.hi = model.lower[self.active], model.upper[self.active]
+        self.range = self.hi - self.lo
+        self.mid = 0.5 * (self.lo + self.hi)
+        self.comfort = np.clip(comfort[self.active], self.lo, self.hi)
+        torso = set(model.group_indices("torso").tolist())
+        self.w = np.array([settings.weight_torso if j in torso else settings.weight_arm for j in self.active])
+        # targets in world coordinates (the base is planar: z stays z)
+        p_base, R_base = frame_pose(model, self.q_fixed, model.base_frame)
+        self.d = R_base @ np.array([1.0, 0.0, 0.0])
+        self.e1 = R_base @ np.array([0.0, 1.0, 0.0])
+        self.e2 = np.array([0.0, 0.0, 1.0])
+        self.c = {}
+        self.half = {}
+        for s in SIDES:
+            pad = model.pads[s]
+            self.c[s] = p_base + R_base @ np.asarray(supports_robot[s], float) - np.array([0.0, 0.0, pad.radius_m])
+            self.half[s] = 0.5 * pad.length_m - settings.pad_margin_m
+        self._key = None
+
+    def q_of(self, x):
+        q = self.q_fixed.copy()
+        q[self.active] = x
+        return q
+
+    def _eval(self, x):
+        key = x.tobytes()
+        if key != self._key:
+            self._key, self._val = key, self.kin(self.q_of(x))
+        return self._val
+
+    # objective -----------------------------------------------------------------------------
+    def f(self, x):
+        u = (x - self.comfort) / self.range
+        v = (x - self.mid) / (0.5 * self.range)
+        return float(np.sum(self.w * u * u) + self.settings.weight_limits * np.sum(v ** 8))
+
+    def df(self, x):
+        u = (x - self.comfort) / self.range
+        v = (x - self.mid) / (0.5 * self.range)
+        return 2 * self.w * u / self.range + self.settings.weight_limits * 8 * v ** 7 / (0.5 * self.range)
+
+    # constraints ---------------------------------------------------------------------------
+    def eq(self, x):
+        kin = self._eval(x)
+        out = []
+        for s, f in zip(SIDES, self.frames):
+            p, R, _ = kin[f]
+            a = R[:, 0]
+            out += [a @ self.e1, a @ self.e2, (p - self.c[s]) @ self.e1, (p - self.c[s]) @ self.e2]
+        return np.array(out)
+
+    def deq(self, x):
+        kin = self._eval(x)
+        rows = []
+        for f in self.frames:
+            p, R, J = kin[f]
+            a = R[:, 0]
+            Jv, Jw = J[:3, self.active], J[3:, self.active]
+            rows += [np.cross(a, self.e1) @ Jw, np.cross(a, self.e2) @ Jw, self.e1 @ Jv, self.e2 @ Jv]
+        return np.array(rows)
+
+    def ineq(self, x):
+        kin = self._eval(x)
+        out = []
+        for s, f in zip(SIDES, self.frames):
+            p, R, _ = kin[f]
+            t = (p - self.c[s]) @ self.d
+            out += [self.half[s] - t, self.half[s] + t, R[:, 0] @ self.d - 0.5]
+        return np.array(out)
+
+    def dineq(self, x):
+        kin = self._eval(x)
+        rows = []
+        for f in self.frames:
+            p, R, J = kin[f]
+            Jv, Jw = J[:3, self.active], J[3:, self.active]
+            g = self.d @ Jv
+            rows += [-g, g, np.cross(R[:, 0], self.d) @ Jw]
+        return np.array(rows)
+
+    # reporting -----------------------------------------------------------------------------
+    def report(self, x):
+        """Named violations (>= 0) and per-side distance to reach (m)."""
+        kin = self._eval(x)
+        res, dist = {}, {}
+        for s, f in zip(SIDES, self.frames):
+            p, R, _ = kin[f]
+            a = R[:, 0]
+            off = p - self.c[s]
+            lateral = math.hypot(off @ self.e1, off @ self.e2)
+            outside = max(0.0, abs(off @ self.d) - self.half[s])
+            res[f"robot/{s}/forearm_axis"] = float(math.atan2(np.linalg.norm(np.cross(a, self.d)), a @ self.d))
+            res[f"robot/{s}/support_offset"] = float(lateral)
+            res[f"robot/{s}/support_outside_pad"] = float(outside)
+            dist[s] = float(math.hypot(lateral, outside))
+        res["robot/joint_limits"] = float(max(0.0, np.max(self.lo - x), np.max(x - self.hi)))
+        return res, dist
+
+    def ok(self, res):
+        tol_m, tol_rad = self.settings.tol_m, self.settings.tol_rad
+        return all(
+            v <= (tol_rad if k.endswith("forearm_axis") else tol_m if not k.endswith("joint_limits") else 1e-12)
+            for k, v in res.items()
+        )
+
+    def polish(self, x, n_steps=6):
+        """Gauss-Newton (minimum-norm) steps on the equality residuals, kept inside the bounds."""
+        for _ in range(n_steps):
+            r = self.eq(x)
+            if np.max(np.abs(r)) < 1e-13:
+                break
+            dx = np.linalg.lstsq(self.deq(x), -r, rcond=None)[0]
+            x = np.clip(x + dx, self.lo, self.hi)
+        return x
+
+    def closest(self, x0, weights=None):
+        """Bounded least squares of all residuals (hinge on the pad interval): the closest placement.
+
+        ``weights`` (side -> float) scales each arm's residuals; a large weight on one arm asks how
+        close the other can get while that one stays on its target.
+        """
+        weights = weights or {s: 1.0 for s in SIDES}
+
+        def fun(x):
+            kin = self._eval(x)
+            out = []
+            for s, f in zip(SIDES, self.frames):
+                p, R, _ = kin[f]
+                off = p - self.c[s]
+                t = off @ self.d
+                out += [weights[s] * v for v in (R[:, 0] @ self.e1, R[:, 0] @ self.e2, off @ self.e1, off @ self.e2,
+                                                 max(0.0, abs(t) - self.half[s]))]
+            return np.array(out)
+
+        sol = optimize.least_squares(fun, np.clip(x0, self.lo, self.hi), bounds=(self.lo, self.hi),
+                                     method="trf", x_scale="jac", max_nfev=400)
+        return sol.x
+
+
+def _starts(prob: _Problem, x_start):
+    starts = [np.clip(x_start, prob.lo, prob.hi), prob.comfort.copy()]
+    model = prob.model
+    torso = [k for k, j in enumerate(prob.active) if j in set(model.group_indices("torso").tolist())]
+    for frac in (0.5, -0.25):  # lean the torso further forward / back from comfort
+        x = prob.comfort.copy()
+        for k in torso:
+            x[k] = np.clip(x[k] + frac * (prob.hi[k] - x[k] if frac > 0 else x[k] - prob.lo[k]), prob.lo[k], prob.hi[k])
+        starts.append(x)
+    unique = []
+    for x in starts:
+        if not any(np.allclose(x, u) for u in unique):
+            unique.append(x)
+    return unique[: max(1, prob.settings.n_starts)]
+
+
+def solve_pad_ik(model: RobotModel, supports_robot_m: Mapping, *, labels: Mapping | None = None, q_start=None,
+                 settings: IKSettings | None = None, kinematics: Callable | None = None) -> SupportIKResult:
+    """Support-pose IK with the support points given in the robot frame.
+
+    Parameters
+    ----------
+    model : RobotModel
+    supports_robot_m : Mapping[str, array_like]
+        ``"left"``/``"right"`` -> support point (3,) in the robot (``base_link``) frame, m.
+    labels : Mapping[str, str], optional
+        Name of each support in messages (default ``"left support"``/``"right support"``).
+    q_start, settings, kinematics
+        As in :func:`solve_support_ik`.
+
+    Returns
+    -------
+    SupportIKResult
+    """
+    t0 = time.perf_counter()
+    settings = settings or IKSettings()
+    labels = dict(labels or {s: f"{s} support" for s in SIDES})
+    supports = {}
+    for s in SIDES:
+        if s not in supports_robot_m:
+            raise InputError("supports_robot_m", sorted(supports_robot_m), f"expected keys {SIDES}")
+        p = np.asarray(supports_robot_m[s], dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InputError(f"supports_robot_m.{s}", supports_robot_m[s], "expected 3 finite numbers in m")
+        supports[s] = p
+    if q_start is None:
+        q_start = model.configuration(settings.comfort or model.comfort)
+        q_start[model.group_indices("base")] = 0.0
+    q_start = model.check_q(q_start, "q_start")
+    if q_start.ndim != 1:
+        raise InputError("q_start", q_start.shape, f"expected shape ({model.n_dof},)")
+
+    prob = _Problem(model, supports, q_start, settings, kinematics)
+    cons = [
+        {"type": "eq", "fun": prob.eq, "jac": prob.deq},
+        {"type": "ineq", "fun": prob.ineq, "jac": prob.dineq},
+    ]
+    nit, best, x_closest = 0, None, None
+    starts = _starts(prob, q_start[prob.active])
+    while starts:
+        x0 = starts.pop(0)
+        sol = optimize.minimize(prob.f, x0, jac=prob.df, bounds=list(zip(prob.lo, prob.hi)), constraints=cons,
+                                method="SLSQP", options={"maxiter": settings.max_iter, "ftol": 1e-12})
+        nit += int(sol.nit)
+        x = prob.polish(np.clip(sol.x, prob.lo, prob.hi))
+        res, dist = prob.report(x)
+        if best is None or (prob.ok(res), -max(res.values())) > (prob.ok(best[1]), -max(best[1].values())):
+            best = (x, res, dist)
+        if prob.ok(res):
+            break
+        if x_closest is None:  # first failure: is the target reachable at all?
+            x_closest = prob.polish(prob.closest(x))
+            res_c, dist_c = prob.report(x_closest)
+            if max(dist_c.values()) > 0.05:
+                break  # clearly unreachable: no point in more starts
+            starts.insert(0, x_closest)  # (nearly) reachable: start SLSQP from the closest point
+            if prob.ok(res_c):
+                best = (x_closest, res_c, dist_c)
+    x, res, dist = best
+    if prob.ok(res):
+        status, message = IKStatus.SOLVED, "both forearms horizontal under their support points"
+        dist = {s: 0.0 for s in SIDES}
+    else:
+        x_c = x_closest if x_closest is not None else prob.polish(prob.closest(x))
+        res_c, dist_joint = prob.report(x_c)
+        # how far each arm misses when it has priority over the other (i.e. on its own)
+        dist = {}
+        for s in SIDES:
+            x_s = prob.closest(x_c, {o: (1e3 if o == s else 1.0) for o in SIDES})
+            dist[s] = prob.report(x_s)[1][s]
+        far = {s: d for s, d in dist.items() if d > 1e-6}
+        if not far and max(dist_joint.values()) > 1e-6:  # each alone reachable, not both together
+            far = dict(dist_joint)
+        if far:
+            status, x, res = IKStatus.UNREACHABLE, x_c, res_c
+            message = "; ".join(
+                f"{s} arm: {labels[s]} at ({supports[s][0]:.3f}, {supports[s][1]:.3f}, {supports[s][2]:.3f}) m "
+                f"is {d:.3f} m beyond reach" for s, d in far.items())
+            dist = {s: float(far.get(s, 0.0)) for s in SIDES}
+        else:
+            status = IKStatus.NOT_CONVERGED
+            worst = max(res, key=res.get)
+            message = f"no solution within tolerance: {worst} = {res[worst]:.3g}"
+    result = SupportIKResult(
+        success=status is IKStatus.SOLVED,
+        status=status,
+        message=message,
+        q=prob.q_of(x),
+        residuals=types.MappingProxyType(res),
+        distance_m=types.MappingProxyType(dist),
+        arm_support=types.MappingProxyType(labels),
+        supports_robot_m=types.MappingProxyType(supports),
+        objective=prob.f(x),
+        nit=nit,
+        solve_time_s=time.perf_counter() - t0,
+    )
+    logger.debug("support IK: %s (%s), %d iterations, %.1f ms", status.value, message, nit, 1e3 * result.solve_time_s)
+    return result

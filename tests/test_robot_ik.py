@@ -1,0 +1,148 @@
+"""Support-pose IK: round trip on reachable targets (checked with pinocchio), unreachable targets named."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from transfer_planner.errors import InputError
+from transfer_planner.robot import (
+    IKSettings,
+    IKStatus,
+    PatientPlacement,
+    UnreachableError,
+    load_robot,
+    solve_pad_ik,
+    solve_support_ik,
+    support_points_robot,
+)
+
+ROBOTS = ("nursing_robot", "nursing_robot_small")
+TOL_M, TOL_RAD = 1e-6, 1e-6
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def robot(request):
+    model = load_robot(request.param)
+    pmodel = pin.buildModelFromUrdf(model.urdf_path)
+    perm = np.array([pmodel.joints[pmodel.getJointId(n)].idx_q for n in model.joint_names])
+    return model, pmodel, perm
+
+
+def _pin_pads(model, pmodel, perm, q):
+    """Pad poses with pinocchio (the independent twin): side -> (p, R)."""
+    data = pmodel.createData()
+    qp = np.zeros(pmodel.nq)
+    qp[perm] = q
+    pin.forwardKinematics(pmodel, data, qp)
+    pin.updateFramePlacements(pmodel, data)
+    out = {}
+    for side in ("left", "right"):
+        M = data.oMf[pmodel.getFrameId(model.pads[side].frame)]
+        out[side] = (M.translation.copy(), M.rotation.copy())
+    return out
+
+
+def _horizontal_config(model, pmodel, perm, rng):
+    """A random configuration near 'carry' with both forearms along the base x axis (pinocchio Newton)."""
+    arm = np.r_[model.group_indices("left")[:4], model.group_indices("right")[:4]]
+    for _ in range(20):
+        q = model.configuration("carry")
+        free = np.r_[model.group_indices("torso"), arm]
+        q[free] += rng.uniform(-0.25, 0.25, size=free.size)
+        q[model.group_indices("base")] = [rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)]
+        yaw = q[model.group_indices("base")[2]]
+        d, e1 = np.array([np.cos(yaw), np.sin(yaw), 0.0]), np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+        for _ in range(30):  # Newton on the forearm directions with finite-difference Jacobians
+            def res(qq):
+                pads = _pin_pads(model, pmodel, perm, qq)
+                return np.array([pads[s][1][:, 0] @ v for s in ("left", "right") for v in (e1, (0, 0, 1))])
+            r = res(q)
+            if np.max(np.abs(r)) < 1e-12:
+                break
+            J = np.zeros((4, arm.size))
+            for k, j in enumerate(arm):
+                dq = np.zeros(model.n_dof)
+                dq[j] = 1e-7
+                J[:, k] = (res(q + dq) - res(q - dq)) / 2e-7
+            q[arm] -= np.linalg.lstsq(J, r, rcond=None)[0]
+        pads = _pin_pads(model, pmodel, perm, q)
+        if np.all(model.within_limits(q)) and all(pads[s][1][:, 0] @ d > 0.9 for s in ("left", "right")):
+            return q, d, e1
+    raise AssertionError("could not sample a horizontal-forearm configuration")
+
+
+def test_round_trip_reachable_targets(robot):
+    model, pmodel, perm = robot
+    rng = np.random.default_rng(7)
+    settings = IKSettings()
+    for _ in range(6):
+        q_true, d, e1 = _horizontal_config(model, pmodel, perm, rng)
+        pads = _pin_pads(model, pmodel, perm, q_true)
+        yaw = q_true[model.group_indices("base")[2]]
+        R_base = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+        p_base = np.r_[q_true[model.group_indices("base")[:2]], 0.0]
+        supports, t_along = {}, {}
+        for side in ("left", "right"):
+            pad = model.pads[side]
+            t_along[side] = rng.uniform(-1, 1) * (0.5 * pad.length_m - settings.pad_margin_m - 0.01)
+            s_world = pads[side][0] + t_along[side] * d + np.array([0, 0, pad.radius_m])
+            supports[side] = R_base.T @ (s_world - p_base)  # robot (base) frame
+        q_start = model.configuration("carry")
+        q_start[model.group_indices("base")] = q_true[model.group_indices("base")]
+        result = solve_pad_ik(model, supports, q_start=q_start, settings=settings)
+        assert result.success, result.message
+        assert result.status is IKStatus.SOLVED
+        assert np.all(model.within_limits(result.q))
+        np.testing.assert_array_equal(result.q[model.group_indices("base")], q_true[model.group_indices("base")])
+        check = _pin_pads(model, pmodel, perm, result.q)
+        for side in ("left", "right"):
+            p, R = check[side]
+            pad = model.pads[side]
+            axis_angle = np.arccos(np.clip(R[:, 0] @ d, -1, 1))
+            assert axis_angle < TOL_RAD
+            s_world = R_base @ supports[side] + p_base
+            off = p - (s_world - np.array([0, 0, pad.radius_m]))
+            assert abs(off @ e1) < TOL_M and abs(off[2]) < TOL_M  # axis passes R below the support point
+            assert abs(off @ d) <= 0.5 * pad.length_m - settings.pad_margin_m + TOL_M  # within the pad
+        assert max(result.residuals.values()) < TOL_M
+
+
+def test_patient_placement_assigns_back_to_head_side():
+    placement = PatientPlacement(hip_robot_m=(0.6, 0.05, 0.9), head_side=-1)
+    assigned = support_points_robot((0.3, 0.02), (-0.3, 0.0), placement)
+    assert assigned["right"][0] == "back" and assigned["left"][0] == "thigh"
+    np.testing.assert_allclose(assigned["right"][1], [0.6, 0.05 - 0.3, 0.92])
+    np.testing.assert_allclose(assigned["left"][1], [0.6, 0.05 + 0.3, 0.9])
+    with pytest.raises(InputError, match="head_side"):
+        PatientPlacement(hip_robot_m=(0.6, 0, 0.9), head_side=0)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_support_ik_solves_nominal_patient(name):
+    model = load_robot(name)
+    scale = 1.0 if name == "nursing_robot" else 0.8
+    placement = PatientPlacement(hip_robot_m=(0.6, 0.0, 0.95 * scale), hip_patient_m=(0.1, 0.2), head_side=1)
+    result = solve_support_ik(model, (0.1 + 0.3 * scale, 0.25), (0.1 - 0.3 * scale, 0.2), placement)
+    assert result.success, result.message
+    assert dict(result.arm_support) == {"left": "back", "right": "thigh"}
+    assert result.raise_for_status() is result
+
+
+def test_unreachable_target_is_named():
+    model = load_robot("nursing_robot")
+    result = solve_pad_ik(model, {"left": (0.6, 0.3, 1.9), "right": (0.6, -0.3, 0.95)},
+                          labels={"left": "back support", "right": "thigh support"})
+    assert not result.success and result.status is IKStatus.UNREACHABLE
+    assert result.message.startswith("left arm: back support at (0.600, 0.300, 1.900) m is ")
+    assert "beyond reach" in result.message and "right arm" not in result.message
+    assert 0.3 < result.distance_m["left"] < 0.8 and result.distance_m["right"] < 1e-6
+    with pytest.raises(UnreachableError, match="left arm"):
+        result.raise_for_status()
+
+
+def test_bad_ik_input():
+    model = load_robot("nursing_robot")
+    with pytest.raises(InputError, match="supports_robot_m"):
+        solve_pad_ik(model, {"left": (0.6, 0.3, np.nan), "right": (0.6, -0.3, 1.0)})
+    with pytest.raises(InputError, match="q_start"):
+        solve_pad_ik(model, {"left": (0.6, 0.3, 1.0), "right": (0.6, -0.3, 1.0)}, q_start=np.zeros(3))
