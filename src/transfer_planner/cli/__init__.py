@@ -15,7 +15,7 @@ import sys
 from transfer_planner.errors import InputError
 
 # Sub-command modules, in the order they appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ("forces", "dataset", "robot")
+COMMAND_MODULES: tuple[str, ...] = ("forces", "train", "dataset", "robot")
 
 
 def build_parser() -> argparse.ArgumentParser:
