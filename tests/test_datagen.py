@@ -225,3 +225,17 @@ def test_cli_writes_files_and_rejects_bad_flags(tmp_path, capsys):
     rc = main(["dataset", "--out", str(tmp_path / "bad"), "--subjects", "6", "--samples-per-subject", "5", "--table", "zatsiorsky", "--no-progress"])
     assert rc == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]
+
+
+def test_samples_stay_in_the_well_posed_support_domain():
+    from transfer_planner.human.mechanics import WELL_CONDITIONED_SUPPORT, support_conditioning
+
+    model = from_subject("male", 1.70, 65.0)
+    config = SamplingConfig(n_subjects=1, samples_per_subject=20_000)
+    s = sample_states(model, np.random.default_rng(3), 20_000, config)
+    q = posture_to_q(*np.radians([s["alpha_deg"], s["theta_h_deg"], s["theta_k_deg"], s["theta_n_deg"]]))
+    assert support_conditioning(model, q, s["d_back_m"], s["d_thigh_m"]).min() >= WELL_CONDITIONED_SUPPORT
+    # Without the restriction some draws are ill-posed, so the redraw is doing real work.
+    raw = sample_states(model, np.random.default_rng(3), 20_000, replace(config, min_support_conditioning=0.0))
+    q = posture_to_q(*np.radians([raw["alpha_deg"], raw["theta_h_deg"], raw["theta_k_deg"], raw["theta_n_deg"]]))
+    assert (support_conditioning(model, q, raw["d_back_m"], raw["d_thigh_m"]) < WELL_CONDITIONED_SUPPORT).any()

@@ -25,7 +25,6 @@ Splits (stored as columns, values ``train`` / ``val`` / ``test``):
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -44,6 +43,7 @@ from transfer_planner import __version__
 from transfer_planner.datagen.recruitment import ReferenceRecruitment, RecruitmentConfig
 from transfer_planner.datagen.sampling import BMI_CLASSES, SamplingConfig, make_subject, sample_states, subject_seeds
 from transfer_planner.errors import InputError
+from transfer_planner.provenance import file_sha256
 from transfer_planner.human.anthropometry import from_subject, load_table
 from transfer_planner.human.closures import LoadQuery
 from transfer_planner.human.model import AGE_GROUPS, SEXES
@@ -221,14 +221,6 @@ def schema_document(sampling: SamplingConfig) -> dict[str, Any]:
     }
 
 
-def _file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 22), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _stats(x: np.ndarray) -> dict[str, float]:
     if x.size == 0:
         return {"count": 0}
@@ -344,7 +336,7 @@ def generate_dataset(
             "label_M_hip_Nm": {"all": _stats(M), "feasible": _stats(M[ok])},
             "sampling": sampling.to_dict(),
             "recruitment": recruitment.to_dict(),
-            "files": {DATASET_FILE: {"sha256": _file_sha256(data_path), "bytes": data_path.stat().st_size}, SCHEMA_FILE: {}},
+            "files": {DATASET_FILE: {"sha256": file_sha256(data_path), "bytes": data_path.stat().st_size}, SCHEMA_FILE: {}},
         }
         manifest_path = tmp / MANIFEST_FILE
         manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")

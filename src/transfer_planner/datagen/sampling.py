@@ -28,7 +28,12 @@ The ranges cover a cradle-hold lift from lying in bed to the carried posture:
   ``d_thigh`` ~ U[0.30, 0.95] × thigh length (hip→knee): within the forearm's reach under the
   back and under the thighs; stored in metres;
 * friction coefficient ``mu`` ~ U[0.2, 0.6] per sample: design range for clothed or dry skin on
-  a padded cover (Derler & Gerhardt 2012: dry skin > 0.2, typically ~0.5).
+  a padded cover (Derler & Gerhardt 2012: dry skin > 0.2, typically ~0.5);
+* well-posed supports only: a sample whose hip and two contact points are nearly collinear
+  (``mechanics.support_conditioning`` below ``min_support_conditioning`` = 0.05, e.g. lying flat
+  with a straight hip) is drawn again (posture and contacts). There the contact forces change by
+  more than ~70 N per N·m of hip moment, so the hip moment does not determine them in practice
+  (about 1 % of the unrestricted draws).
 
 Randomness: one ``numpy.random.Generator`` per subject from ``SeedSequence(seed)`` (see
 ``subject_seeds``); subject ``i`` is the same person, with the same samples, whatever the total
@@ -44,8 +49,9 @@ import numpy as np
 
 from transfer_planner.errors import InputError
 from transfer_planner.human.anthropometry import bmi_class
+from transfer_planner.human.mechanics import WELL_CONDITIONED_SUPPORT, support_conditioning
 from transfer_planner.human.model import AGE_GROUPS, SEXES, HumanModel
-from transfer_planner.human.posture import ANATOMICAL_RANGES
+from transfer_planner.human.posture import ANATOMICAL_RANGES, posture_to_q
 
 BMI_CLASSES = ("underweight", "normal", "overweight")
 """The three WS/T 428-2013 classes sampled (obese, BMI ≥ 28, is not)."""
@@ -91,6 +97,8 @@ class SamplingConfig:
         Contact positions as fractions of the upper-body and thigh lengths.
     mu_range : (float, float)
         Friction coefficient range.
+    min_support_conditioning : float
+        Redraw samples whose ``support_conditioning`` is below this (0 disables), dimensionless.
     """
 
     n_subjects: int = 450
@@ -107,6 +115,7 @@ class SamplingConfig:
     back_fraction: tuple[float, float] = (0.30, 0.90)
     thigh_fraction: tuple[float, float] = (0.30, 0.95)
     mu_range: tuple[float, float] = (0.2, 0.6)
+    min_support_conditioning: float = WELL_CONDITIONED_SUPPORT
 
     def __post_init__(self) -> None:
         for name, top in (("n_subjects", MAX_SUBJECTS), ("samples_per_subject", MAX_SAMPLES_PER_SUBJECT)):
@@ -134,6 +143,8 @@ class SamplingConfig:
         lo, _ = _range("mu_range", self.mu_range, 0.0, 5.0)
         if lo <= 0:
             raise InputError("mu_range", self.mu_range, "need 0 < low")
+        if not (np.isfinite(self.min_support_conditioning) and 0.0 <= self.min_support_conditioning < 0.5):
+            raise InputError("min_support_conditioning", self.min_support_conditioning, "allowed range is [0, 0.5)")
         # Every alpha must leave a non-empty hip interval and every hip a non-empty knee interval.
         a0, a1 = self.alpha_deg
         e0, e1 = self.thigh_elevation_deg
@@ -197,14 +208,35 @@ def make_subject(i: int, seq: np.random.SeedSequence, config: SamplingConfig) ->
     return Subject(i, sex, age, cls, h, mass, b), np.random.default_rng(sample_seq)
 
 
+MAX_REDRAW_ROUNDS = 100
+
+
 def sample_states(model: HumanModel, rng: np.random.Generator, n: int, config: SamplingConfig) -> dict[str, np.ndarray]:
     """Posture (degrees), contacts (m) and friction for ``n`` samples of one person.
+
+    Samples with ``support_conditioning < config.min_support_conditioning`` are drawn again
+    (deterministically, from the same generator) until every sample is well posed.
 
     Returns
     -------
     dict
         ``alpha_deg, theta_h_deg, theta_k_deg, theta_n_deg, d_back_m, d_thigh_m, mu``, each float64 (n,).
     """
+    out = _draw_states(model, rng, n, config)
+    for _ in range(MAX_REDRAW_ROUNDS):
+        q = posture_to_q(*np.radians([out["alpha_deg"], out["theta_h_deg"], out["theta_k_deg"], out["theta_n_deg"]]))
+        bad = np.flatnonzero(support_conditioning(model, q, out["d_back_m"], out["d_thigh_m"]) < config.min_support_conditioning)
+        if bad.size == 0:
+            return out
+        redraw = _draw_states(model, rng, bad.size, config)
+        for key, values in out.items():
+            values[bad] = redraw[key]
+    raise InputError(
+        "min_support_conditioning", config.min_support_conditioning, "too strict for the sampled ranges (no well-posed samples found)"
+    )
+
+
+def _draw_states(model: HumanModel, rng: np.random.Generator, n: int, config: SamplingConfig) -> dict[str, np.ndarray]:
     u = rng.random((7, n))
     a0, a1 = config.alpha_deg
     alpha = a0 + (a1 - a0) * u[0]

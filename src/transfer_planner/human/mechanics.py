@@ -118,6 +118,15 @@ def _lever_arms(model: HumanModel, c1, s1, c3, s3, d_b, d_t):
     return (d_b * c3 + e_b * s3, d_b * s3 - e_b * c3), (d_t * c1 - e_t * s1, d_t * s1 + e_t * c1)
 
 
+WELL_CONDITIONED_SUPPORT = 0.05
+"""Smallest ``support_conditioning`` of the well-posed domain (lever arms about 3° apart or more).
+
+Below it the contact forces react to the hip moment by more than about ``1 / (|r| s)`` ≈ 70 N per
+N·m (lever arm ``|r|`` ≈ 0.3 m): a fraction of a newton-metre of hip moment moves the back force
+by tens of newtons, so neither a surrogate nor a robot controller can pin the loads down. The data
+set samples only this domain and the planner should keep to it."""
+
+
 def support_conditioning(model: HumanModel, q, d_b, d_t):
     """Sine of the angle between the hip→back-contact and hip→thigh-contact lever arms (numpy).
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import hashlib
 import logging
 import math
 import time
@@ -34,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from transfer_planner.errors import InputError
+from transfer_planner.provenance import file_sha256
 from transfer_planner.surrogate.features import (
     INPUT_COLUMNS,
     LABEL_COLUMN,
@@ -148,14 +148,6 @@ class TrainResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     wall_s: float = 0.0
     best_epoch: int = 0
-
-
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 22), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def resolve_data_path(path: str | Path) -> Path:
