@@ -15,6 +15,7 @@ contacts_m:
   d_back: 0.30            # along the upper body from the hip
   d_thigh: 0.25           # along the thigh from the hip
 closure:
-  kind: hip_moment        # hip_moment | friction_ratio
+  kind: surrogate         # surrogate | reference | hip_moment | friction_ratio
   hip_moment_Nm: -35.0    # flexion positive (negative = extension); used when kind = hip_moment
+  ratio: 0.1              # f/N at the back; used when kind = friction_ratio
 mu: 0.5                   # friction coefficient for the utilization report

@@ -29,8 +29,18 @@ def test_default_scenario_is_in_equilibrium():
     assert Fz == pytest.approx(result.case.model.total_mass_kg * G, rel=1e-12)
 
 
+def test_surrogate_closure_tracks_the_reference_model(capsys):
+    # The default scenario closes the system with the shipped surrogate; on a well-posed case it
+    # must reproduce its teacher within a few test-set MAEs (0.08 N*m measured; 0.5 N*m allowed).
+    moments = {}
+    for closure in ("surrogate", "reference"):
+        assert main(["forces", str(SCENARIO), "--closure", closure, "--json"]) == 0
+        moments[closure] = json.loads(capsys.readouterr().out)["loads"]["M_hip_Nm"]
+    assert moments["surrogate"] == pytest.approx(moments["reference"], abs=0.5)
+
+
 def test_cli_table_json_and_output(tmp_path, capsys):
-    assert main(["forces", str(SCENARIO), "--out", str(tmp_path)]) == 0
+    assert main(["forces", str(SCENARIO), "--hip-moment-Nm", "-35", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "N_back" in out and "friction utilization" in out and str(tmp_path / "forces.json") in out
     data = json.loads((tmp_path / "forces.json").read_text())

@@ -26,8 +26,9 @@ from transfer_planner.human.posture import check_posture_deg, posture_to_q
 from transfer_planner.human.pressure import DEFAULT_BACK, DEFAULT_THIGH, ContactPressure, line_contact_pressure
 
 
-MIN_SUPPORT_CONDITIONING = 1e-3
-"""Smallest sine of the angle between the two contact lever arms accepted (about 0.06 deg)."""
+SINGULAR_SUPPORT = 1e-3
+"""Smallest sine of the angle between the two contact lever arms accepted (about 0.06 deg).
+Between this and ``mechanics.WELL_CONDITIONED_SUPPORT`` the case is solved but flagged."""
 
 
 class _Strict(BaseModel):
@@ -59,9 +60,15 @@ class ContactSpec(_Strict):
 
 
 class ClosureSpec(_Strict):
-    """Which equation closes the system: a given hip moment or a fixed friction ratio at one contact."""
+    """Which equation fixes the hip moment.
 
-    kind: Literal["hip_moment", "friction_ratio"] = "hip_moment"
+    ``surrogate``: the shipped MLP (or ``weights``, a path to a weights ``.npz``);
+    ``reference``: the reference recruitment model (the surrogate's teacher);
+    ``hip_moment``: a given ``hip_moment_Nm``; ``friction_ratio``: ``f/N = ratio`` at ``contact``.
+    """
+
+    kind: Literal["surrogate", "reference", "hip_moment", "friction_ratio"] = "surrogate"
+    weights: str | None = None
     hip_moment_Nm: float = 0.0
     ratio: float = 0.3
     contact: Literal["back", "thigh"] = "back"
@@ -116,6 +123,7 @@ class ForcesResult:
 
     case: ForcesCase
     loads: Loads
+    support_conditioning: float
     friction_utilization_back: float
     friction_utilization_thigh: float
     pressure_back: ContactPressure
@@ -125,6 +133,7 @@ class ForcesResult:
         """JSON-ready dictionary with units in the keys."""
         loads = {f"{name}_{LOAD_UNITS[name].replace('*', '')}": float(getattr(self.loads, name)) for name in LOAD_NAMES}
         out: dict[str, Any] = {"scenario": self.case.scenario.model_dump(), "loads": loads}
+        out["support_conditioning"] = self.support_conditioning
         out["friction_utilization"] = {
             "back": _finite_or_none(self.friction_utilization_back),
             "thigh": _finite_or_none(self.friction_utilization_thigh),
@@ -165,35 +174,46 @@ def prepare_forces(scenario: ForcesScenario) -> ForcesCase:
         raise InputError("mu", scenario.mu, "allowed range is (0, 3]")
     q = posture_to_q(*np.radians([p.alpha, p.theta_h, p.theta_k, p.theta_n]))
     conditioning = float(support_conditioning(model, q, c.d_back, c.d_thigh))
-    if conditioning < MIN_SUPPORT_CONDITIONING:
+    if conditioning < SINGULAR_SUPPORT:
         raise InputError(
             "contacts_m",
             {"d_back": c.d_back, "d_thigh": c.d_thigh},
-            f"hip and both contacts are (nearly) collinear (sin angle {conditioning:.1e} < {MIN_SUPPORT_CONDITIONING:g}); the forces are undetermined",
+            f"hip and both contacts are (nearly) collinear (sin angle {conditioning:.1e} < {SINGULAR_SUPPORT:g}); the forces are undetermined",
         )
     zeros = np.zeros(6)
     query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=c.d_back, d_t=c.d_thigh, mu=scenario.mu)
-    k = scenario.closure
-    if k.kind == "hip_moment":
-        if not math.isfinite(k.hip_moment_Nm):
-            raise InputError("closure.hip_moment_Nm", k.hip_moment_Nm, "must be finite")
-        closure: HipMomentClosure = GivenHipMoment(k.hip_moment_Nm)
-    else:
-        if not math.isfinite(k.ratio):
-            raise InputError("closure.ratio", k.ratio, "must be finite")
-        closure = FrictionRatio(k.ratio, k.contact)
-    return ForcesCase(scenario=scenario, model=model, query=query, closure=closure)
+    return ForcesCase(scenario=scenario, model=model, query=query, closure=prepare_closure(scenario.closure))
+
+
+def prepare_closure(spec: ClosureSpec) -> HipMomentClosure:
+    """The closure a ``ClosureSpec`` names (surrogate weights are loaded here)."""
+    if spec.kind == "surrogate":
+        from transfer_planner.surrogate import SurrogateHipMoment, load_default_weights, load_weights
+
+        return SurrogateHipMoment(load_weights(spec.weights) if spec.weights else load_default_weights())
+    if spec.kind == "reference":
+        from transfer_planner.datagen.recruitment import RecruitmentConfig, ReferenceRecruitment
+
+        return ReferenceRecruitment(RecruitmentConfig())
+    if spec.kind == "hip_moment":
+        if not math.isfinite(spec.hip_moment_Nm):
+            raise InputError("closure.hip_moment_Nm", spec.hip_moment_Nm, "must be finite")
+        return GivenHipMoment(spec.hip_moment_Nm)
+    if not math.isfinite(spec.ratio):
+        raise InputError("closure.ratio", spec.ratio, "must be finite")
+    return FrictionRatio(spec.ratio, spec.contact)
 
 
 def evaluate_forces(case: ForcesCase) -> ForcesResult:
     """Solve the mechanics of a prepared case and derive friction utilization and pressures."""
     result = solve_loads(case.model, case.query, case.closure)
-    loads = Loads(*(float(getattr(result, n)) for n in LOAD_NAMES))
+    loads = Loads(*(float(np.squeeze(getattr(result, n))) for n in LOAD_NAMES))
     mu = case.query.mu
     surfaces = case.model.surfaces
     return ForcesResult(
         case=case,
         loads=loads,
+        support_conditioning=float(support_conditioning(case.model, case.query.q, case.query.d_b, case.query.d_t)),
         friction_utilization_back=float(friction_utilization(loads.N_back, loads.f_back, mu)),
         friction_utilization_thigh=float(friction_utilization(loads.N_thigh, loads.f_thigh, mu)),
         pressure_back=line_contact_pressure(loads.N_back, surfaces.back_width_m, DEFAULT_BACK),

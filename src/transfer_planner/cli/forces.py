@@ -16,7 +16,7 @@ from pathlib import Path
 
 from transfer_planner.errors import InputError
 from transfer_planner.forces import ForcesResult, ForcesScenario, evaluate_forces, prepare_forces
-from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS
+from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, WELL_CONDITIONED_SUPPORT
 
 # flag dest -> (section, key) in the scenario mapping
 _OVERRIDES = {
@@ -44,6 +44,10 @@ def register(subparsers) -> None:
     closure = p.add_mutually_exclusive_group()
     closure.add_argument("--hip-moment-Nm", type=float, help="close the system with this hip moment (flexion +)")
     closure.add_argument("--friction-ratio", type=float, help="close the system with f/N = RATIO at the back contact")
+    closure.add_argument(
+        "--closure", choices=("surrogate", "reference"), help="hip moment from the MLP surrogate or the reference recruitment model"
+    )
+    p.add_argument("--weights", help="surrogate weights .npz (default: the shipped pretrained weights)")
     p.add_argument("--mu", type=float, help="friction coefficient for the utilization report")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--out", help="directory to write forces.json into")
@@ -70,6 +74,10 @@ def scenario_from_args(args: argparse.Namespace) -> ForcesScenario:
         data["closure"] = {"kind": "hip_moment", "hip_moment_Nm": args.hip_moment_Nm}
     if args.friction_ratio is not None:
         data["closure"] = {"kind": "friction_ratio", "ratio": args.friction_ratio, "contact": "back"}
+    if args.closure is not None:
+        data["closure"] = {"kind": args.closure}
+    if args.weights is not None:
+        data["closure"] = {**data["closure"], "kind": "surrogate", "weights": args.weights}
     if args.mu is not None:
         data["mu"] = args.mu
     return ForcesScenario.from_mapping(data)
@@ -79,14 +87,22 @@ def format_table(result: ForcesResult) -> str:
     """Human-readable report of a forces result."""
     s = result.case.scenario
     m = result.case.model
+    closure_text = {
+        "hip_moment": f"given hip moment {s.closure.hip_moment_Nm:g} N*m",
+        "friction_ratio": f"f/N = {s.closure.ratio:g} at the {s.closure.contact}",
+        "surrogate": f"MLP surrogate ({s.closure.weights or 'shipped weights'})",
+        "reference": "reference recruitment model",
+    }[s.closure.kind]
+    well_posed = result.support_conditioning >= WELL_CONDITIONED_SUPPORT
     lines = [
         f"subject   {s.subject.sex}, {s.subject.height_m:.2f} m, {s.subject.mass_kg:.1f} kg, {s.subject.age_group} "
         f"(table {m.table}; weight {m.total_mass_kg * 9.81:.1f} N)",
         f"posture   alpha {s.posture_deg.alpha:g}, hip {s.posture_deg.theta_h:g}, knee {s.posture_deg.theta_k:g}, "
         f"neck {s.posture_deg.theta_n:g} deg",
         f"contacts  back {s.contacts_m.d_back:.3f} m, thigh {s.contacts_m.d_thigh:.3f} m from the hip; mu {s.mu:g}",
-        f"closure   {s.closure.kind}"
-        + (f" {s.closure.hip_moment_Nm:g} N*m" if s.closure.kind == "hip_moment" else f" f/N = {s.closure.ratio:g} at the {s.closure.contact}"),
+        f"closure   {closure_text}",
+        f"support   conditioning {result.support_conditioning:.3f}"
+        + ("" if well_posed else f" < {WELL_CONDITIONED_SUPPORT:g}: ill-posed, the forces react strongly to the hip moment"),
         "",
         f"{'load':<10}{'value':>12}  unit",
     ]

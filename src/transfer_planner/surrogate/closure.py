@@ -10,7 +10,7 @@ block of lifted feature columns (one matrix product per layer for all knots).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -18,7 +18,7 @@ import numpy as np
 
 from transfer_planner.errors import InputError
 from transfer_planner.human.posture import q_to_posture
-from transfer_planner.surrogate.evaluate import build_casadi_function, evaluate_numpy
+from transfer_planner.surrogate.evaluate import casadi_expression, evaluate_numpy
 from transfer_planner.surrogate.features import casadi_features, features_from_state
 from transfer_planner.surrogate.weights import SurrogateWeights
 
@@ -34,7 +34,6 @@ class SurrogateHipMoment:
     """
 
     weights: SurrogateWeights
-    _casadi: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def features(self, model: Any, query: Any) -> np.ndarray:
         """Feature rows ``(..., N_FEATURES)`` of a numpy load query."""
@@ -50,7 +49,5 @@ class SurrogateHipMoment:
                 raise InputError("query.mu", None, "the surrogate needs the friction coefficient mu (> 0)")
             q = query.q
             X = casadi_features(model, q[2], q[2] - q[3] + math.pi, q[4] - q[3], q[5] - q[2], query.d_b, query.d_t, query.mu)
-            if not self._casadi:
-                self._casadi.append(build_casadi_function(self.weights, 1))
-            return self._casadi[0](X)
+            return casadi_expression(self.weights, X)
         return evaluate_numpy(self.weights, self.features(model, query))
