@@ -19,3 +19,7 @@ closure:
   hip_moment_Nm: -35.0    # flexion positive (negative = extension); used when kind = hip_moment
   ratio: 0.1              # f/N at the back; used when kind = friction_ratio
 mu: 0.5                   # friction coefficient for the utilization report
+robot:                    # the robot's support pose and joint loads (robot: null skips them)
+  urdf: null              # null = the shipped nursing_robot; or a path to a URDF (+ .limits.yaml)
+  hip_robot_m: [0.55, 0.0, 0.95]   # patient hip in the robot base frame (x fwd, y left, z up), m
+  head_side: 1            # +1: head towards robot +y (the left arm takes the back), -1: towards -y

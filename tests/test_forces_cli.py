@@ -101,3 +101,30 @@ def test_support_conditioning_flags_collinear_contacts():
     normal = from_subject("male", 1.75, 70.0)
     value = support_conditioning(normal, posture_to_q(*np.radians([30, 90, 90, 0])), 0.3, 0.2)
     assert 0.5 < value <= 1.0
+
+
+def test_robot_carries_exactly_the_contact_forces():
+    # The pads receive the negatives of the contact forces on the person: in statics they sum to
+    # the body weight pointing down, with no net horizontal force (round-off only), and the IK
+    # puts one forearm under each support.
+    import numpy as np
+
+    from transfer_planner.conventions import G
+
+    result = evaluate_forces(prepare_forces(ForcesScenario.from_yaml(SCENARIO)))
+    support = result.robot
+    assert support.ik.success and support.joint_loads.within_limits
+    assert sorted(support.ik.arm_support.values()) == ["back", "thigh"]
+    total = np.sum([pad.force_N for pad in support.pad_loads], axis=0)
+    weight = result.case.model.total_mass_kg * G
+    np.testing.assert_allclose(total, [0.0, 0.0, -weight], atol=1e-9 * weight)
+    assert np.any(np.abs(support.joint_loads.tau_patient) > 1.0)
+
+
+def test_unreachable_placement_is_a_one_line_error(tmp_path, capsys):
+    bad = tmp_path / "unreachable.yaml"
+    bad.write_text(SCENARIO.read_text().replace("hip_robot_m: [0.55, 0.0, 0.95]", "hip_robot_m: [1.6, 0.0, 0.95]"))
+    assert main(["forces", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "robot.hip_robot_m" in err and "beyond reach" in err
+    assert not (tmp_path / "o").exists()

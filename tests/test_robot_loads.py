@@ -88,9 +88,9 @@ def test_utilization_names_and_ratios():
     report = joint_loads(model, q, [PadLoad(side="left", force_N=(0, 0, -450)), PadLoad(side="right", force_N=(0, 0, -300))])
     u = report.utilization
     j = model.joint_index("left_shoulder_pitch")
-    assert u["robot/left/shoulder_pitch/torque"] == pytest.approx(abs(report.tau[j]) / 360.0)
+    assert u["robot/left/shoulder_pitch/torque"] == pytest.approx(abs(report.tau[j]) / 500.0)
     j2 = model.joint_index("left_shoulder_roll")
-    assert u["robot/left/shoulder/motor_torque"] == pytest.approx((abs(report.tau[j]) + abs(report.tau[j2])) / 360.0)
+    assert u["robot/left/shoulder/motor_torque"] == pytest.approx((abs(report.tau[j]) + abs(report.tau[j2])) / 500.0)
     assert "robot/torso/hip_pitch/torque" in u and not any(k.startswith("robot/base") for k in u)
     assert report.max_utilization == max(u.values()) and report.within_limits
     # pushing down on the pads loads the shoulders more than gravity alone

@@ -20,7 +20,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from transfer_planner.errors import InputError
 from transfer_planner.human import anthropometry
 from transfer_planner.human.closures import FrictionRatio, GivenHipMoment, HipMomentClosure, LoadQuery, solve_loads
-from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, Loads, friction_utilization, support_conditioning
+from transfer_planner.human.mechanics import (
+    LOAD_NAMES,
+    LOAD_UNITS,
+    Loads,
+    contact_points,
+    friction_utilization,
+    support_conditioning,
+)
 from transfer_planner.human.model import HumanModel
 from transfer_planner.human.posture import check_posture_deg, posture_to_q
 from transfer_planner.human.pressure import DEFAULT_BACK, DEFAULT_THIGH, ContactPressure, line_contact_pressure
@@ -74,14 +81,31 @@ class ClosureSpec(_Strict):
     contact: Literal["back", "thigh"] = "back"
 
 
+class RobotSpec(_Strict):
+    """Which robot holds the person and where the person lies in its frame.
+
+    ``urdf``: a URDF path (default: the shipped ``nursing_robot``); ``hip_robot_m``: the patient's
+    hip joint in the robot base frame (x forward, y left, z up), m; ``head_side``: +1 if the head
+    points to robot +y, -1 for -y.
+    """
+
+    urdf: str | None = None
+    hip_robot_m: tuple[float, float, float] = (0.55, 0.0, 0.95)
+    head_side: Literal[1, -1] = 1
+
+
 class ForcesScenario(_Strict):
-    """Strict description of a contact-force case (unknown keys are errors)."""
+    """Strict description of a contact-force case (unknown keys are errors).
+
+    ``robot: null`` skips the robot's support pose and joint loads.
+    """
 
     subject: SubjectSpec = Field(default_factory=SubjectSpec)
     posture_deg: PostureSpec = Field(default_factory=PostureSpec)
     contacts_m: ContactSpec = Field(default_factory=ContactSpec)
     closure: ClosureSpec = Field(default_factory=ClosureSpec)
     mu: float = 0.5
+    robot: RobotSpec | None = Field(default_factory=RobotSpec)
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any]) -> "ForcesScenario":
@@ -118,8 +142,33 @@ class ForcesCase:
 
 
 @dataclass(frozen=True, slots=True)
+class RobotSupport:
+    """The robot's support pose under the two contacts and its joint loads."""
+
+    robot: Any
+    ik: Any
+    pad_loads: tuple
+    joint_loads: Any
+
+    def to_dict(self) -> dict[str, Any]:
+        names = self.robot.joint_names
+        return {
+            "robot": self.robot.name,
+            "ik_status": self.ik.status.name,
+            "ik_message": self.ik.message,
+            "arm_support": dict(self.ik.arm_support),
+            "pad_force_on_robot_N": {pad.side: list(pad.force_N) for pad in self.pad_loads},
+            "q": {name: float(v) for name, v in zip(names, self.ik.q)},
+            "tau": {name: float(v) for name, v in zip(names, self.joint_loads.tau)},
+            "utilization": dict(self.joint_loads.utilization),
+            "worst": self.joint_loads.worst,
+            "max_utilization": self.joint_loads.max_utilization,
+        }
+
+
+@dataclass(frozen=True, slots=True)
 class ForcesResult:
-    """Loads, friction utilization and contact pressures of one case (SI)."""
+    """Loads, friction utilization and contact pressures of one case (SI), and the robot's share."""
 
     case: ForcesCase
     loads: Loads
@@ -128,6 +177,7 @@ class ForcesResult:
     friction_utilization_thigh: float
     pressure_back: ContactPressure
     pressure_thigh: ContactPressure
+    robot: RobotSupport | None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary with units in the keys."""
@@ -148,6 +198,7 @@ class ForcesResult:
             }
             for region, p in (("back", self.pressure_back), ("thigh", self.pressure_thigh))
         }
+        out["robot"] = self.robot.to_dict() if self.robot is not None else None
         return out
 
 
@@ -210,6 +261,7 @@ def evaluate_forces(case: ForcesCase) -> ForcesResult:
     loads = Loads(*(float(np.squeeze(getattr(result, n))) for n in LOAD_NAMES))
     mu = case.query.mu
     surfaces = case.model.surfaces
+    spec = case.scenario.robot
     return ForcesResult(
         case=case,
         loads=loads,
@@ -218,4 +270,36 @@ def evaluate_forces(case: ForcesCase) -> ForcesResult:
         friction_utilization_thigh=float(friction_utilization(loads.N_thigh, loads.f_thigh, mu)),
         pressure_back=line_contact_pressure(loads.N_back, surfaces.back_width_m, DEFAULT_BACK),
         pressure_thigh=line_contact_pressure(loads.N_thigh, surfaces.thigh_width_m, DEFAULT_THIGH),
+        robot=None if spec is None else evaluate_robot_support(case, loads, spec),
     )
+
+
+def evaluate_robot_support(case: ForcesCase, loads: Loads, spec: RobotSpec) -> RobotSupport:
+    """Support-pose IK under the two contact points and the joint loads they put on the robot.
+
+    The contact points come from the mechanics (posterior surface, patient plane); the person's
+    forces on the pads are the negatives of the contact forces on the person, mapped to the robot
+    frame (patient ``x`` → robot ``head_side · y``, ``z`` → ``z``). An unreachable support is bad
+    input: ``InputError`` naming the arm and the distance.
+    """
+    from transfer_planner.robot import PadLoad, PatientPlacement, joint_loads, load_robot, packaged_urdf, solve_support_ik
+
+    robot = load_robot(spec.urdf if spec.urdf else packaged_urdf())
+    q = case.query.q
+    p_back, p_thigh = contact_points(case.model, q, case.query.d_b, case.query.d_t)
+    placement = PatientPlacement(hip_robot_m=spec.hip_robot_m, head_side=spec.head_side, hip_patient_m=tuple(q[:2]))
+    ik = solve_support_ik(robot, p_back, p_thigh, placement)
+    if not ik.success:
+        raise InputError("robot.hip_robot_m", list(spec.hip_robot_m), ik.message)
+    phi3, phi1 = q[2], q[3]
+    forces_on_person = {  # F = N (-n) + f u in the patient plane
+        "back": (-loads.N_back * np.sin(phi3) + loads.f_back * np.cos(phi3), loads.N_back * np.cos(phi3) + loads.f_back * np.sin(phi3)),
+        "thigh": (loads.N_thigh * np.sin(phi1) + loads.f_thigh * np.cos(phi1), -loads.N_thigh * np.cos(phi1) + loads.f_thigh * np.sin(phi1)),
+    }
+    pad_loads = []
+    for side, label in ik.arm_support.items():
+        fx, fz = forces_on_person[label]
+        pad_loads.append(
+            PadLoad(side=side, force_N=(0.0, -spec.head_side * fx, -fz), point_world_m=tuple(ik.supports_robot_m[side]))
+        )
+    return RobotSupport(robot=robot, ik=ik, pad_loads=tuple(pad_loads), joint_loads=joint_loads(robot, ik.q, pad_loads))

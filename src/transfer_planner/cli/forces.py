@@ -118,6 +118,17 @@ def format_table(result: ForcesResult) -> str:
             f"{region:<6} friction utilization |f|/(mu N) = {util_text}; pressure peak {p.peak_kPa:.2f} kPa "
             f"({p.peak_mmHg:.0f} mmHg), mean {p.mean_kPa:.2f} kPa, half-width {1e3 * p.half_width_m:.1f} mm"
         )
+    if result.robot is not None:
+        r = result.robot
+        lines += ["", f"robot     {r.robot.name}: {r.ik.message} (IK {1e3 * r.ik.solve_time_s:.0f} ms)"]
+        for side, label in r.ik.arm_support.items():
+            lines.append(f"          {side} forearm under the {label}")
+        ranked = sorted(r.joint_loads.utilization.items(), key=lambda kv: -kv[1])
+        lines.append(f"{'joint load (|tau| / limit)':<44}{'ratio':>7}")
+        for name, ratio in ranked[:6]:
+            lines.append(f"{name:<44}{ratio:>7.3f}")
+        verdict = "within limits" if r.joint_loads.within_limits else "OVERLOADED"
+        lines.append(f"worst: {r.joint_loads.worst} = {r.joint_loads.max_utilization:.3f} ({verdict})")
     return "\n".join(lines)
 
 

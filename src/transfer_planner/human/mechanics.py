@@ -127,6 +127,26 @@ by tens of newtons, so neither a surrogate nor a robot controller can pin the lo
 set samples only this domain and the planner should keep to it."""
 
 
+def contact_points(model: HumanModel, q, d_b, d_t) -> tuple[np.ndarray, np.ndarray]:
+    """Back and thigh contact points on the body surface in the patient plane (numpy).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 6)
+    d_b, d_t : float or array_like, shape (...), m
+
+    Returns
+    -------
+    p_back, p_thigh : ndarray, shape (..., 2)
+        ``(x, z)`` of ``p_hip + d u + e n`` on the back and the thigh, m.
+    """
+    q = np.asarray(q, dtype=float)
+    p3, p1 = q[..., 2], q[..., 3]
+    (rbx, rbz), (rtx, rtz) = _lever_arms(model, np.cos(p1), np.sin(p1), np.cos(p3), np.sin(p3), d_b, d_t)
+    hip = q[..., :2]
+    return hip + np.stack(np.broadcast_arrays(rbx, rbz), -1), hip + np.stack(np.broadcast_arrays(rtx, rtz), -1)
+
+
 def support_conditioning(model: HumanModel, q, d_b, d_t):
     """Sine of the angle between the hip→back-contact and hip→thigh-contact lever arms (numpy).
 

@@ -27,10 +27,10 @@ joints:
 # motor torques at the gearbox output). Each motor gives motor_torque_Nm, so one joint alone
 # reaches 2 x motor_torque_Nm (the URDF effort) and the pair obeys |tau_1| + |tau_2| <= 2 x motor_torque_Nm.
 coupled_pairs:
-  left_shoulder: {joints: [left_shoulder_pitch, left_shoulder_roll], motor_torque_Nm: 180.0}
+  left_shoulder: {joints: [left_shoulder_pitch, left_shoulder_roll], motor_torque_Nm: 250.0}
   left_elbow: {joints: [left_upper_arm_yaw, left_elbow_pitch], motor_torque_Nm: 120.0}
   left_wrist: {joints: [left_wrist_pitch, left_wrist_yaw], motor_torque_Nm: 30.0}
-  right_shoulder: {joints: [right_shoulder_pitch, right_shoulder_roll], motor_torque_Nm: 180.0}
+  right_shoulder: {joints: [right_shoulder_pitch, right_shoulder_roll], motor_torque_Nm: 250.0}
   right_elbow: {joints: [right_upper_arm_yaw, right_elbow_pitch], motor_torque_Nm: 120.0}
   right_wrist: {joints: [right_wrist_pitch, right_wrist_yaw], motor_torque_Nm: 30.0}
 

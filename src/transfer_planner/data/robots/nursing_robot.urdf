@@ -28,7 +28,7 @@
     nursing_robot.limits.yaml. Each arm has three 2R coupled pairs (shoulder pitch/roll,
     elbow = upper-arm yaw/elbow pitch, wrist pitch/yaw); both motors of a pair drive both joints
     through a differential, so one joint alone gets the sum of the two motor torques:
-    shoulder 2 x 180 = 360 N.m, elbow 2 x 120 = 240 N.m, wrist 2 x 30 = 60 N.m (effort below).
+    shoulder 2 x 250 = 500 N.m, elbow 2 x 120 = 240 N.m, wrist 2 x 30 = 60 N.m (effort below).
     Hip pitch 900 N.m (carries torso, arms and patient), waist yaw 300 N.m.
   * zero configuration: torso upright, upper arms hanging along -z, forearms horizontal along +x.
 -->
@@ -120,13 +120,13 @@
     </collision>
   </link>
   <!-- ===== left arm: three 2R coupled joint pairs (shoulder, elbow, wrist) ===== -->
-  <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 180 N.m each, joint effort = sum = 360 N.m -->
+  <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 250 N.m each, joint effort = sum = 500 N.m -->
   <joint name="left_shoulder_pitch" type="revolute">
     <parent link="torso_link"/>
     <child link="left_shoulder_link"/>
     <origin xyz="0.05 0.24 0.62" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.8" upper="2.4" velocity="1.2" effort="360"/>
+    <limit lower="-0.8" upper="2.4" velocity="1.2" effort="500"/>
   </joint>
   <link name="left_shoulder_link">
     <inertial>
@@ -145,7 +145,7 @@
     <child link="left_upper_arm_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.35" upper="1.4" velocity="1.2" effort="360"/>
+    <limit lower="-0.35" upper="1.4" velocity="1.2" effort="500"/>
   </joint>
   <link name="left_upper_arm_link">
     <inertial>
@@ -260,13 +260,13 @@
     </visual>
   </link>
   <!-- ===== right arm: three 2R coupled joint pairs (shoulder, elbow, wrist) ===== -->
-  <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 180 N.m each, joint effort = sum = 360 N.m -->
+  <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 250 N.m each, joint effort = sum = 500 N.m -->
   <joint name="right_shoulder_pitch" type="revolute">
     <parent link="torso_link"/>
     <child link="right_shoulder_link"/>
     <origin xyz="0.05 -0.24 0.62" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.8" upper="2.4" velocity="1.2" effort="360"/>
+    <limit lower="-0.8" upper="2.4" velocity="1.2" effort="500"/>
   </joint>
   <link name="right_shoulder_link">
     <inertial>
@@ -285,7 +285,7 @@
     <child link="right_upper_arm_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.4" upper="0.35" velocity="1.2" effort="360"/>
+    <limit lower="-1.4" upper="0.35" velocity="1.2" effort="500"/>
   </joint>
   <link name="right_upper_arm_link">
     <inertial>
