@@ -57,3 +57,20 @@ def test_closures_work_on_casadi_symbols(batch):
 def test_friction_ratio_rejects_unknown_contact():
     with pytest.raises(InputError, match="closure.contact"):
         FrictionRatio(0.2, "shoulder")
+
+
+def test_contact_force_vectors_carry_the_weight_and_decompose_back(batch):
+    # Statics: the two contact forces on the person sum to (0, m g); projecting them on the
+    # posterior normals and link directions gives back N and f (round-off, atol 1e-9 N).
+    from transfer_planner.conventions import G
+    from transfer_planner.human.mechanics import contact_force_vectors
+
+    model, query = batch
+    out = solve_loads(model, query, FrictionRatio(0.1))
+    F_back, F_thigh = contact_force_vectors(query.q, out)
+    np.testing.assert_allclose(F_back + F_thigh, np.broadcast_to([0.0, model.total_mass_kg * G], F_back.shape), atol=1e-9)
+    phi3, phi1 = query.q[:, 2], query.q[:, 3]
+    n3 = np.stack([np.sin(phi3), -np.cos(phi3)], -1)
+    u1 = np.stack([np.cos(phi1), np.sin(phi1)], -1)
+    np.testing.assert_allclose(-np.sum(F_back * n3, -1), out.N_back, atol=1e-9)
+    np.testing.assert_allclose(np.sum(F_thigh * u1, -1), out.f_thigh, atol=1e-9)

@@ -24,6 +24,7 @@ from transfer_planner.human.mechanics import (
     LOAD_NAMES,
     LOAD_UNITS,
     Loads,
+    contact_force_vectors,
     contact_points,
     friction_utilization,
     support_conditioning,
@@ -291,11 +292,8 @@ def evaluate_robot_support(case: ForcesCase, loads: Loads, spec: RobotSpec) -> R
     ik = solve_support_ik(robot, p_back, p_thigh, placement)
     if not ik.success:
         raise InputError("robot.hip_robot_m", list(spec.hip_robot_m), ik.message)
-    phi3, phi1 = q[2], q[3]
-    forces_on_person = {  # F = N (-n) + f u in the patient plane
-        "back": (-loads.N_back * np.sin(phi3) + loads.f_back * np.cos(phi3), loads.N_back * np.cos(phi3) + loads.f_back * np.sin(phi3)),
-        "thigh": (loads.N_thigh * np.sin(phi1) + loads.f_thigh * np.cos(phi1), -loads.N_thigh * np.cos(phi1) + loads.f_thigh * np.sin(phi1)),
-    }
+    F_back, F_thigh = contact_force_vectors(q, loads)
+    forces_on_person = {"back": F_back, "thigh": F_thigh}
     pad_loads = []
     for side, label in ik.arm_support.items():
         fx, fz = forces_on_person[label]

@@ -127,6 +127,12 @@ by tens of newtons, so neither a surrogate nor a robot controller can pin the lo
 set samples only this domain and the planner should keep to it."""
 
 
+def _numpy_lever_arms(model: HumanModel, q, d_b, d_t):
+    q = np.asarray(q, dtype=float)
+    p3, p1 = q[..., 2], q[..., 3]
+    return _lever_arms(model, np.cos(p1), np.sin(p1), np.cos(p3), np.sin(p3), d_b, d_t)
+
+
 def contact_points(model: HumanModel, q, d_b, d_t) -> tuple[np.ndarray, np.ndarray]:
     """Back and thigh contact points on the body surface in the patient plane (numpy).
 
@@ -140,11 +146,31 @@ def contact_points(model: HumanModel, q, d_b, d_t) -> tuple[np.ndarray, np.ndarr
     p_back, p_thigh : ndarray, shape (..., 2)
         ``(x, z)`` of ``p_hip + d u + e n`` on the back and the thigh, m.
     """
-    q = np.asarray(q, dtype=float)
-    p3, p1 = q[..., 2], q[..., 3]
-    (rbx, rbz), (rtx, rtz) = _lever_arms(model, np.cos(p1), np.sin(p1), np.cos(p3), np.sin(p3), d_b, d_t)
-    hip = q[..., :2]
+    hip = np.asarray(q, dtype=float)[..., :2]
+    (rbx, rbz), (rtx, rtz) = _numpy_lever_arms(model, q, d_b, d_t)
     return hip + np.stack(np.broadcast_arrays(rbx, rbz), -1), hip + np.stack(np.broadcast_arrays(rtx, rtz), -1)
+
+
+def contact_force_vectors(q, loads: Loads) -> tuple[np.ndarray, np.ndarray]:
+    """Contact forces on the person as patient-plane vectors, ``F = N (-n) + f u`` (numpy).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 6)
+    loads : Loads
+        Batch shape (...).
+
+    Returns
+    -------
+    F_back, F_thigh : ndarray, shape (..., 2)
+        ``(F_x, F_z)`` on the back and on the thigh, N.
+    """
+    q = np.asarray(q, dtype=float)
+    c3, s3, c1, s1 = np.cos(q[..., 2]), np.sin(q[..., 2]), np.cos(q[..., 3]), np.sin(q[..., 3])
+    N_b, f_b, N_t, f_t = loads.N_back, loads.f_back, loads.N_thigh, loads.f_thigh
+    F_back = np.stack(np.broadcast_arrays(-N_b * s3 + f_b * c3, N_b * c3 + f_b * s3), -1)
+    F_thigh = np.stack(np.broadcast_arrays(N_t * s1 + f_t * c1, -N_t * c1 + f_t * s1), -1)
+    return F_back, F_thigh
 
 
 def support_conditioning(model: HumanModel, q, d_b, d_t):
@@ -163,9 +189,7 @@ def support_conditioning(model: HumanModel, q, d_b, d_t):
     -------
     ndarray, shape (...)
     """
-    q = np.asarray(q, dtype=float)
-    p3, p1 = q[..., 2], q[..., 3]
-    (rbx, rbz), (rtx, rtz) = _lever_arms(model, np.cos(p1), np.sin(p1), np.cos(p3), np.sin(p3), d_b, d_t)
+    (rbx, rbz), (rtx, rtz) = _numpy_lever_arms(model, q, d_b, d_t)
     return np.abs(rbx * rtz - rbz * rtx) / (np.hypot(rbx, rbz) * np.hypot(rtx, rtz))
 
 
