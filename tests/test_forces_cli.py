@@ -60,6 +60,7 @@ def test_cli_table_json_and_output(tmp_path, capsys):
         (["--d-thigh-m", "0"], "contacts_m.d_thigh"),
         (["--posture-deg", "30,170,0,0"], "theta_h"),
         (["--posture-deg", "30,90"], "--posture-deg"),
+        (["--hip-moment-Nm", "5", "--weights", "w.npz"], "--weights"),
         (["--mu", "-1"], "mu"),
     ],
 )
@@ -119,6 +120,36 @@ def test_robot_carries_exactly_the_contact_forces():
     weight = result.case.model.total_mass_kg * G
     np.testing.assert_allclose(total, [0.0, 0.0, -weight], atol=1e-9 * weight)
     assert np.any(np.abs(support.joint_loads.tau_patient) > 1.0)
+
+
+@pytest.mark.parametrize("head_side", [1, -1])
+def test_each_pad_carries_minus_its_contact_force(head_side):
+    # F on the person = N (-n) + f u (DESIGN.md), written out here; the robot gets -F with patient
+    # x mapped to robot head_side * y. The arm on the head side takes the back.
+    import numpy as np
+
+    scenario = ForcesScenario.from_yaml(SCENARIO).model_copy(update={"robot": ForcesScenario().robot.model_copy(update={"head_side": head_side})})
+    result = evaluate_forces(prepare_forces(scenario))
+    L, q = result.loads, result.case.query.q
+    phi3, phi1 = q[2], q[3]
+    F = {
+        "back": L.N_back * -np.array([np.sin(phi3), -np.cos(phi3)]) + L.f_back * np.array([np.cos(phi3), np.sin(phi3)]),
+        "thigh": L.N_thigh * -np.array([-np.sin(phi1), np.cos(phi1)]) + L.f_thigh * np.array([np.cos(phi1), np.sin(phi1)]),
+    }
+    support = result.robot
+    assert support.ik.arm_support["left" if head_side == 1 else "right"] == "back"
+    for pad in support.pad_loads:
+        fx, fz = F[support.ik.arm_support[pad.side]]
+        np.testing.assert_allclose(pad.force_N, [0.0, -head_side * fx, -fz], atol=1e-9)
+
+
+def test_out_that_is_a_file_fails_before_any_work(tmp_path, capsys):
+    target = tmp_path / "taken"
+    target.write_text("x")
+    assert main(["forces", str(SCENARIO), "--out", str(target)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and "--out" in captured.err
+    assert target.read_text() == "x"
 
 
 def test_unreachable_placement_is_a_one_line_error(tmp_path, capsys):

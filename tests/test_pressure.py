@@ -17,6 +17,17 @@ from transfer_planner.errors import InputError
 from transfer_planner.human.pressure import DEFAULT_BACK, PressureRegion, line_contact_pressure
 
 
+def test_hand_computed_example():
+    # N = 400 N, L = 0.33 m, R = 0.06 m, E* = 50 kPa:
+    # b = sqrt(4·400·0.06 / (pi·0.33·50e3)) = sqrt(96 / 51836.3) = 0.0430347 m
+    # p0 = 2·400 / (pi·0.0430347·0.33) = 17.9311 kPa; mean = 400 / (2·0.0430347·0.33) = 14.0831 kPa
+    p = line_contact_pressure(400.0, 0.33, PressureRegion(cover_radius_m=0.06, effective_modulus_Pa=50e3))
+    assert float(p.half_width_m) == pytest.approx(0.0430347, rel=1e-6)
+    assert float(p.peak_kPa) == pytest.approx(17.9311, rel=1e-5)
+    assert float(p.mean_kPa) == pytest.approx(14.0831, rel=1e-5)
+    assert float(p.peak_mmHg) == pytest.approx(17931.1 / 133.322, rel=1e-5)
+
+
 def test_textbook_formulas():
     N, L, R, E = 400.0, 0.33, 0.06, 50e3
     p = line_contact_pressure(N, L, PressureRegion(cover_radius_m=R, effective_modulus_Pa=E))

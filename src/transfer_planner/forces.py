@@ -7,7 +7,7 @@ turns it into the model, query and closure that the CLI, the tests and the bench
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +40,8 @@ Between this and ``mechanics.WELL_CONDITIONED_SUPPORT`` the case is solved but f
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no silent coercion (``height_m: true`` or ``mu: "0.5"`` are errors; ints are floats).
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class SubjectSpec(_Strict):
@@ -91,7 +92,7 @@ class RobotSpec(_Strict):
     """
 
     urdf: str | None = None
-    hip_robot_m: tuple[float, float, float] = (0.55, 0.0, 0.95)
+    hip_robot_m: tuple[float, float, float] = Field(default=(0.55, 0.0, 0.95), strict=False)  # YAML gives a list
     head_side: Literal[1, -1] = 1
 
 
@@ -124,9 +125,11 @@ class ForcesScenario(_Strict):
         if not path.is_file():
             raise InputError("scenario", str(path), "must be an existing YAML file")
         try:
-            data = yaml.safe_load(path.read_text()) or {}
+            data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
         except yaml.YAMLError as exc:
             raise InputError("scenario", str(path), f"is not valid YAML ({str(exc).splitlines()[0]})") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError("scenario", str(path), f"cannot be read as UTF-8 text ({exc.__class__.__name__})") from None
         if not isinstance(data, dict):
             raise InputError("scenario", str(path), "must contain a mapping at the top level")
         return cls.from_mapping(data)
@@ -153,6 +156,8 @@ class RobotSupport:
 
     def to_dict(self) -> dict[str, Any]:
         names = self.robot.joint_names
+        if self.joint_loads is None:
+            return {"robot": self.robot.name, "ik_status": self.ik.status.name, "ik_message": self.ik.message}
         return {
             "robot": self.robot.name,
             "ik_status": self.ik.status.name,
@@ -214,8 +219,10 @@ def prepare_forces(scenario: ForcesScenario) -> ForcesCase:
     contacts beyond the link length and a non-positive friction coefficient.
     """
     s = scenario.subject
-    model = anthropometry.from_subject(s.sex, s.height_m, s.mass_kg, table=s.table)
-    model = dataclasses.replace(model, age_group=s.age_group)
+    try:
+        model = anthropometry.from_subject(s.sex, s.height_m, s.mass_kg, table=s.table, age_group=s.age_group)
+    except InputError as exc:
+        raise InputError(f"subject.{exc.field}", exc.value, exc.allowed) from None
     p = scenario.posture_deg
     check_posture_deg(p.alpha, p.theta_h, p.theta_k, p.theta_n)
     c = scenario.contacts_m
@@ -275,6 +282,14 @@ def evaluate_forces(case: ForcesCase) -> ForcesResult:
     )
 
 
+@functools.lru_cache(maxsize=8)
+def _load_robot(urdf: str | None):
+    """Parse a URDF once per process (``None``: the shipped nursing robot)."""
+    from transfer_planner.robot import load_robot, packaged_urdf
+
+    return load_robot(urdf if urdf else packaged_urdf())
+
+
 def evaluate_robot_support(case: ForcesCase, loads: Loads, spec: RobotSpec) -> RobotSupport:
     """Support-pose IK under the two contact points and the joint loads they put on the robot.
 
@@ -297,6 +312,7 @@ def evaluate_robot_support(case: ForcesCase, loads: Loads, spec: RobotSpec) -> R
     pad_loads = []
     for side, label in ik.arm_support.items():
         fx, fz = forces_on_person[label]
+        # The IK keeps the base at the origin, so robot-frame support points are world points.
         pad_loads.append(
             PadLoad(side=side, force_N=(0.0, -spec.head_side * fx, -fz), point_world_m=tuple(ik.supports_robot_m[side]))
         )

@@ -77,7 +77,9 @@ def scenario_from_args(args: argparse.Namespace) -> ForcesScenario:
     if args.closure is not None:
         data["closure"] = {"kind": args.closure}
     if args.weights is not None:
-        data["closure"] = {**data["closure"], "kind": "surrogate", "weights": args.weights}
+        if args.hip_moment_Nm is not None or args.friction_ratio is not None or args.closure == "reference":
+            raise InputError("--weights", args.weights, "only goes with the surrogate closure (no --hip-moment-Nm, --friction-ratio, --closure reference)")
+        data["closure"] = {"kind": "surrogate", "weights": args.weights}
     if args.mu is not None:
         data["mu"] = args.mu
     return ForcesScenario.from_mapping(data)
@@ -121,6 +123,9 @@ def format_table(result: ForcesResult) -> str:
     if result.robot is not None:
         r = result.robot
         lines += ["", f"robot     {r.robot.name}: {r.ik.message} (IK {1e3 * r.ik.solve_time_s:.0f} ms)"]
+        if r.joint_loads is None:
+            lines.append(f"          support pose not found (IK status {r.ik.status.name}); no joint loads")
+            return "\n".join(lines)
         for side, label in r.ik.arm_support.items():
             lines.append(f"          {side} forearm under the {label}")
         ranked = sorted(r.joint_loads.utilization.items(), key=lambda kv: -kv[1])
@@ -132,18 +137,45 @@ def format_table(result: ForcesResult) -> str:
     return "\n".join(lines)
 
 
-def run(args: argparse.Namespace) -> int:
-    result = evaluate_forces(prepare_forces(scenario_from_args(args)))
-    payload = result.to_dict()
-    print(json.dumps(payload, indent=2) if args.json else format_table(result))
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        # Write atomically: a reader never sees a half-written file.
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=".forces-", suffix=".json")
+def check_out_dir(path: str) -> Path:
+    """Fail early and cleanly on a ``--out`` that cannot become a writable directory.
+
+    Nothing is created here: on a later error no empty output directory is left behind.
+    """
+    out = Path(path)
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir():
+        raise InputError("--out", path, f"{existing} exists and is not a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError("--out", path, f"{existing} is not writable")
+    return out
+
+
+def write_json_atomic(payload: dict, target: Path) -> None:
+    """Write JSON so that a reader never sees a half-written file (temp file + rename)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}-", suffix=".json")
+    try:
         with os.fdopen(fd, "w") as fh:
             json.dump(payload, fh, indent=2)
-        target = out / "forces.json"
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    out = check_out_dir(args.out) if args.out else None
+    result = evaluate_forces(prepare_forces(scenario))
+    payload = result.to_dict()
+    print(json.dumps(payload, indent=2) if args.json else format_table(result))
+    if out is not None:
+        target = out / "forces.json"
+        write_json_atomic(payload, target)
         print(f"results written to {target}", file=sys.stderr if args.json else sys.stdout)
-    return 0
+    robot_failed = result.robot is not None and result.robot.joint_loads is None
+    return 1 if robot_failed else 0

@@ -662,6 +662,7 @@ def from_subject(
     surfaces: ContactSurfaces | None = None,
     arms: ArmPlacement | None = None,
     rescale_mass: bool = True,
+    age_group: str = "young",
 ) -> HumanModel:
     """Build the four-link sagittal ``HumanModel`` of a person.
 
@@ -682,6 +683,8 @@ def from_subject(
         Arm placement on the upper-body link; ``None`` = ``ARMS_ALONG_TRUNK``.
     rescale_mass : bool
         Rescale the segment masses (and inertias) to sum to ``mass_kg`` (default ``True``).
+    age_group : str
+        One of ``model.AGE_GROUPS`` (strength data); not used by the segment parameters.
 
     Returns
     -------
@@ -737,5 +740,5 @@ def from_subject(
     name = table if isinstance(table, str) and table in shipped_tables() else str(table)
     return HumanModel(
         thigh=thigh, shank=shank, upper_body=upper_body, head=head, surfaces=surfaces,
-        sex=sex, height_m=h, mass_kg=m, table=name,
+        sex=sex, height_m=h, mass_kg=m, table=name, age_group=age_group,
     )
