@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 from dataclasses import replace
 
 import numpy as np
@@ -17,7 +19,8 @@ import pytest
 
 from transfer_planner.cli import main
 from transfer_planner.conventions import G
-from transfer_planner.datagen.dataset import COLUMNS, generate_dataset
+from transfer_planner.datagen import dataset as dataset_module
+from transfer_planner.datagen.dataset import COLUMNS, generate_dataset, split_subjects
 from transfer_planner.datagen.recruitment import (
     RecruitmentConfig,
     ReferenceRecruitment,
@@ -25,12 +28,13 @@ from transfer_planner.datagen.recruitment import (
     pyramid_lines,
     riener_edrich_hip_moment_Nm,
 )
-from transfer_planner.datagen.sampling import SamplingConfig, sample_states
+from transfer_planner.datagen.sampling import SamplingConfig, design_cell, sample_states
 from transfer_planner.errors import InputError
 from transfer_planner.human.anthropometry import from_subject
 from transfer_planner.human.closures import LoadQuery, solve_loads
 from transfer_planner.human.mechanics import affine_in_hip_moment
 from transfer_planner.human.posture import posture_to_q
+from transfer_planner.provenance import file_sha256
 
 TOL_N = 1e-8
 
@@ -135,8 +139,11 @@ def test_passive_moment_strength_and_bad_input():
         assert riener_edrich_hip_moment_Nm(h, k) == pytest.approx(want, abs=0.05)
     cfg = RecruitmentConfig()
     assert cfg.passive_hip_moment_Nm(math.radians(60), 0.0) == pytest.approx(2 * -15.7, abs=0.1)
-    # Anderson 2007: 70 kg, 1.72 m young man, ~190 N·m extension, ~133 N·m flexion per leg
-    model = replace(from_subject("male", 1.72, 70.0), age_group="young")
+    # Not an independent validation of the strength model: the worked example of the source
+    # document (70 kg, 1.72 m young man: hip extension ~190 N·m, flexion ~133 N·m per leg, from
+    # Anderson 2007's c1 · m · g · H) checks the transcription of the (male, young) c1 values and
+    # the wiring of hip_strength_Nm (sex/age lookup, flexion/extension order, m·g·H, two legs).
+    model = from_subject("male", 1.72, 70.0, age_group="young")
     S_flex, S_ext = cfg.hip_strength_Nm(model)
     assert S_ext / 2 == pytest.approx(190, abs=1) and S_flex / 2 == pytest.approx(133, abs=1)
     assert cfg.contact_strength_N == 1000.0
@@ -198,6 +205,52 @@ def test_dataset_determinism_splits_schema(tmp_path):
         assert listed[field.name]["dtype"] == str(field.type) and listed[field.name]["unit"]
     assert str(t1.schema.field("subject_id").type) == "int32" and str(t1.schema.field("sex").type) == "string"
     assert m1["counts"]["rows"] == n and m1["seed"] == 7
+
+
+def test_subject_split_is_stratified_by_full_design_cell():
+    # the default design: 450 people, 25 per (BMI class, sex, age group) cell
+    cells = [design_cell(i) for i in range(450)]
+    codes = split_subjects(cells, np.random.default_rng(0))
+    assert np.bincount(codes).tolist() == [360, 45, 45]
+    per_cell = {c: np.bincount(codes[[k for k, ci in enumerate(cells) if ci == c]], minlength=3).tolist() for c in set(cells)}
+    assert len(per_cell) == 18
+    assert all(v in ([20, 2, 3], [20, 3, 2]) for v in per_cell.values())  # every age group in val and test
+    for level in (0, 2):  # BMI class, age group: exact 120/15/15
+        for value in {c[level] for c in cells}:
+            assert np.bincount(codes[[c[level] == value for c in cells]], minlength=3).tolist() == [120, 15, 15]
+
+
+def test_replacing_an_existing_dataset_moves_the_manifest_last(tmp_path, monkeypatch):
+    cfg = SamplingConfig(n_subjects=3, samples_per_subject=5)
+    out = tmp_path / "ds"
+    umask = 0o027
+    old = os.umask(umask)
+    try:
+        generate_dataset(out, sampling=cfg, seed=1, progress=False)
+    finally:
+        os.umask(old)
+    # a fresh folder gets 0o777 & ~umask, the files 0o666 & ~umask (not mkdtemp's 0700)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~umask
+    assert all(stat.S_IMODE((out / n).stat().st_mode) == 0o666 & ~umask for n in ("dataset.parquet", "schema.json", "manifest.json"))
+    (out / "notes.txt").write_text("kept")
+    real_replace = os.replace
+
+    def failing_replace(src, dst):
+        if str(dst).endswith("schema.json"):
+            raise OSError(28, "No space left on device")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(dataset_module.os, "replace", failing_replace)
+    with pytest.raises(InputError, match="cannot move"):
+        generate_dataset(out, sampling=cfg, seed=2, progress=False)
+    # the new parquet is in, but no manifest claims it belongs with anything; no temp folder left
+    assert not (out / "manifest.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]
+    monkeypatch.setattr(dataset_module.os, "replace", real_replace)
+    r = generate_dataset(out, sampling=cfg, seed=2, progress=False)
+    manifest = json.loads(r.manifest_path.read_text())
+    assert manifest["files"]["dataset.parquet"]["sha256"] == file_sha256(out / "dataset.parquet")
+    assert (out / "notes.txt").read_text() == "kept"
 
 
 def test_subject_independent_of_population_size(tmp_path):

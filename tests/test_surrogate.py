@@ -160,6 +160,27 @@ def test_numpy_casadi_parity(activation):
     assert abs(float(f1(X[3])) - float(evaluate_numpy(w, X[3]))) < TOL_PARITY
 
 
+def test_softplus_stays_finite_for_large_pre_activations():
+    # one hidden unit with pre-activation z = 800 * x0 (exp overflows beyond z ~ 709)
+    W0 = np.zeros((1, N_FEATURES))
+    W0[0, 0] = 800.0
+    w = SurrogateWeights(
+        weights=(W0, np.ones((1, 1))), biases=(np.zeros(1), np.zeros(1)), activation="softplus",
+        x_mean=np.zeros(N_FEATURES), x_scale=np.ones(N_FEATURES), y_mean=0.0, y_scale=1.0,
+    )
+    X = np.zeros((4, N_FEATURES))
+    X[:, 0] = [1.0, -1.0, 0.0, 1e-3]  # z = 800, -800, 0, 0.8
+    M_np = evaluate_numpy(w, X)
+    np.testing.assert_allclose(M_np, [800.0, 0.0, np.log(2.0), np.log1p(np.exp(0.8))], rtol=1e-15, atol=1e-300)
+    M_ca = np.asarray(build_casadi_function(w, n_batch=4)(X.T)).ravel()
+    np.testing.assert_allclose(M_ca, M_np, rtol=0, atol=TOL_PARITY)
+    # and its derivative is the sigmoid, also at the kink of fmax/fabs (z = 0)
+    x = ca.MX.sym("x", N_FEATURES)
+    dM = ca.Function("dM", [x], [ca.jacobian(build_casadi_function(w)(x), x)[0]])
+    for x0, want in ((1.0, 800.0), (-1.0, 0.0), (0.0, 400.0)):
+        assert float(dM(np.r_[x0, np.zeros(N_FEATURES - 1)])) == pytest.approx(want, abs=1e-9)
+
+
 def test_casadi_graph_has_one_mtimes_per_layer():
     w = random_weights(widths=(32, 32, 32))
     f = build_casadi_function(w, n_batch=50)
@@ -207,6 +228,16 @@ def test_weights_round_trip_and_frozen(tmp_path):
     other.with_suffix(".json").rename(path.with_suffix(".json"))
     with pytest.raises(InputError, match="arrays_sha256"):
         load_weights(path)
+    # a corrupt sidecar is a one-line InputError, not a JSONDecodeError
+    path.with_suffix(".json").write_text('{"feature_names": [')
+    with pytest.raises(InputError, match="sidecar is not valid JSON") as exc:
+        load_weights(path)
+    assert len(str(exc.value).splitlines()) == 1
+    # a write that fails (here: a folder where the .npz should go) is an InputError, no temp files left
+    (tmp_path / "d.npz").mkdir()
+    with pytest.raises(InputError, match="cannot write the weights"):
+        save_weights(tmp_path / "d.npz", w)
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_closure_matches_features_and_solves_loads():
@@ -281,6 +312,21 @@ def test_cli_train_bad_path_and_suffix(tmp_path, capsys):
     assert main(["train", "--data", str(csv), "--out", str(tmp_path / "w.pt")]) == 2
     errs = capsys.readouterr().err.strip().splitlines()
     assert len(errs) == 2 and "nope.csv" in errs[0] and ".npz" in errs[1]
+
+
+def test_cli_train_unwritable_out_fails_before_training(tmp_path, capsys, monkeypatch):
+    import transfer_planner.surrogate.train as train_module
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("training started")
+
+    monkeypatch.setattr(train_module, "train", no_training)
+    monkeypatch.setattr(train_module, "load_training_data", no_training)
+    csv = write_csv(tmp_path / "d.csv", synthetic_columns(20))
+    (tmp_path / "file").write_text("")  # a regular file cannot hold a folder (even for root)
+    rc = main(["train", "--data", str(csv), "--out", str(tmp_path / "file" / "sub" / "w.npz")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "--out" in err and "cannot write" in err
 
 
 def test_cli_train_on_tiny_csv(tmp_path, capsys):

@@ -13,8 +13,6 @@ import shlex
 import sys
 from pathlib import Path
 
-from transfer_planner.errors import InputError
-
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("train", help="train the hip-moment surrogate MLP on a data set")
@@ -37,11 +35,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from transfer_planner.surrogate.train import TrainConfig, load_training_data, train
-    from transfer_planner.surrogate.weights import save_weights
+    from transfer_planner.surrogate.train import TrainConfig, train_from_file
 
-    if Path(args.out).suffix != ".npz":
-        raise InputError("--out", args.out, "the weights file must end in .npz")
     config = TrainConfig(
         split=args.split,
         epochs=args.epochs,
@@ -58,13 +53,9 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         command=shlex.join(["transfer-planner", *sys.argv[1:]]) if sys.argv and "transfer-planner" in sys.argv[0] else "",
     )
-    data = load_training_data(args.data, config.split, config.seed)  # column errors need no torch
-    try:
-        import transfer_planner.surrogate.torch_model  # noqa: F401  (the only torch import)
-    except ImportError:
-        raise InputError("torch", "not installed", "training needs torch: pip install transfer_planner[train]") from None
-    result = train(data, config)
-    path = save_weights(args.out, result.weights)
+    # checks --out, then the data's columns, then torch, all before training
+    result = train_from_file(args.data, args.out, config)
+    path = Path(args.out)
     m = result.metrics
     print(f"wrote {path} and {path.with_suffix('.json')} ({result.weights.n_parameters} parameters, {result.wall_s:.1f} s, best epoch {result.best_epoch})")
     for part in ("val", "test"):

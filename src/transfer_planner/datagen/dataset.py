@@ -9,18 +9,32 @@
 * ``manifest.json`` — seed, counts, split sizes, infeasible fraction, label statistics,
   configurations, generation time, package version and the SHA-256 of ``dataset.parquet``.
 
-Everything is written into a temporary folder beside ``out_dir`` and moved into place at the
-end, so a failed or interrupted run leaves nothing half-written. Given the seed and the
-configurations the Parquet file is byte-for-byte reproducible (same library versions).
+Everything is written into a temporary folder beside ``out_dir`` first, so a failed or
+interrupted generation leaves nothing half-written. If ``out_dir`` does not exist the folder is
+renamed into place (one atomic step). If it exists (other files in it are kept), the old
+``manifest.json`` is deleted first, then ``dataset.parquet``, ``schema.json`` and last the new
+``manifest.json`` are moved in (each ``os.replace`` is atomic): the manifest is the commit
+marker, so a folder whose ``manifest.json`` is present holds the files it describes (its
+SHA-256 of ``dataset.parquet`` matches), and a move that fails half-way leaves a folder without
+a manifest, never new data beside an old manifest. The folder and files get the usual
+permissions (``0o777`` / ``0o666`` less the umask). Given the seed and the configurations the
+Parquet file is byte-for-byte reproducible (same library versions).
 
 Splits (stored as columns, values ``train`` / ``val`` / ``test``):
 
 * ``split_random`` — the published method's random 8:1:1 over samples (exact counts
   ``round(0.8 N)``, ``round(0.1 N)``, rest), from a permutation of all rows;
-* ``split_subject`` — whole people 8:1:1 (held-out subjects): subjects are ordered by design
-  cell (BMI class × sex), randomly within a cell, and dealt to the splits in that order so that
-  each split's running share stays closest to 8:1:1 — stratified by BMI class and sex. At least
-  one subject goes to ``val`` and to ``test`` when there are 3 or more subjects.
+* ``split_subject`` — whole people 8:1:1 (held-out subjects), stratified by the full design cell
+  (BMI class × sex × age group): subjects are ordered by cell (lexicographic in BMI class, sex,
+  age group), randomly within a cell, and dealt in that order, each to the split furthest
+  behind its target share of the subjects dealt so far (targets ``round(0.1 n)`` val and test,
+  at least 1 each when ``n >= 3``; the rest train). Every cell, and every BMI class and BMI
+  class × sex block, so gets its 8:1:1 share to within one or two subjects. The default design
+  (450 people, 25 per cell) gives exactly 360/45/45 overall, 120/15/15 per BMI class and per
+  age group, and per cell 20 train with the half subject rounded deterministically by the
+  dealing order: 2 val + 3 test or 3 val + 2 test. With fewer than 3 people per cell (small
+  test populations) a cell cannot be represented in both ``val`` and ``test``; the coarser
+  levels (BMI class first) stay stratified.
 """
 
 from __future__ import annotations
@@ -82,7 +96,7 @@ COLUMNS: tuple[tuple[str, pa.DataType, str, str], ...] = (
     ("hip_activation", _F64, "1", "(M_hip - M_passive) / hip strength of that sign; signed, flexion +, not bounded by 1"),
     ("pyramid_violation_N", _F64, "N", "least uniform friction-pyramid violation max(v*, 0); 0 where feasible"),
     ("split_random", _STR, "1", "random 8:1:1 split over samples: train, val or test"),
-    ("split_subject", _STR, "1", "held-out-subject 8:1:1 split (whole people, stratified by BMI class and sex): train, val or test"),
+    ("split_subject", _STR, "1", "held-out-subject 8:1:1 split (whole people, stratified by BMI class x sex x age group): train, val or test"),
 )
 """Column name, Arrow dtype, unit and description, in file order."""
 
@@ -117,10 +131,11 @@ def split_random(n_rows: int, rng: np.random.Generator) -> np.ndarray:
     return codes
 
 
-def split_subjects(cells: list[tuple[str, str]], rng: np.random.Generator) -> np.ndarray:
+def split_subjects(cells: list[tuple[str, ...]], rng: np.random.Generator) -> np.ndarray:
     """Split codes (0 train, 1 val, 2 test) per subject, stratified by design cell.
 
-    ``cells[i]`` is subject ``i``'s stratum (e.g. (bmi_class, sex)). Targets
+    ``cells[i]`` is subject ``i``'s stratum, e.g. ``(bmi_class, sex, age_group)``; strata are
+    dealt in sorted order, so a leading key is stratified as a block too. Targets
     ``n_val = n_test = round(0.1 n)`` (at least 1 each for ``n >= 3``), the rest train.
     """
     n = len(cells)
@@ -155,8 +170,7 @@ def _chunk_rows(subjects, generators, sampling: SamplingConfig, closure: Referen
     n = sampling.samples_per_subject
     parts: list[dict[str, np.ndarray]] = []
     for subj, rng in zip(subjects, generators):
-        model = from_subject(subj.sex, subj.height_m, subj.mass_kg, table=sampling.table)
-        model = _with_age(model, subj.age_group)
+        model = from_subject(subj.sex, subj.height_m, subj.mass_kg, table=sampling.table, age_group=subj.age_group)
         s = sample_states(model, rng, n, sampling)
         q = posture_to_q(*(np.radians(s[k]) for k in ("alpha_deg", "theta_h_deg", "theta_k_deg", "theta_n_deg")))
         zeros = np.zeros_like(q)
@@ -186,12 +200,6 @@ def _chunk_rows(subjects, generators, sampling: SamplingConfig, closure: Referen
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-def _with_age(model, age_group: str):
-    from dataclasses import replace
-
-    return replace(model, age_group=age_group)
-
-
 def _to_table(cols: dict[str, np.ndarray]) -> pa.Table:
     arrays = []
     for name, dtype, _, _ in COLUMNS:
@@ -214,11 +222,25 @@ def schema_document(sampling: SamplingConfig) -> dict[str, Any]:
         "statics": "qd = qdd = 0 (gravity only)",
         "splits": {
             "split_random": "random 8:1:1 over samples (exact counts round(0.8 N), round(0.1 N), rest)",
-            "split_subject": "8:1:1 over whole subjects, stratified by bmi_class and sex (held-out people)",
+            "split_subject": "8:1:1 over whole subjects, stratified by design cell bmi_class x sex x age_group (held-out people)",
         },
         "sampling": sampling.to_dict(),
         "conventions": "DESIGN.md: flexion-positive angles and moments; contact force on the person F = N(-n) + f u",
     }
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Move the finished files from ``tmp`` to ``out``, manifest last (see the module docstring)."""
+    try:
+        if not out.exists():
+            os.replace(tmp, out)
+            return
+        (out / MANIFEST_FILE).unlink(missing_ok=True)  # no stale manifest beside new data
+        for name in (DATASET_FILE, SCHEMA_FILE, MANIFEST_FILE):
+            os.replace(tmp / name, out / name)
+        tmp.rmdir()
+    except OSError as exc:
+        raise InputError("out", str(out), f"cannot move the data set into place ({exc.strerror or exc})") from None
 
 
 def _stats(x: np.ndarray) -> dict[str, float]:
@@ -286,7 +308,7 @@ def generate_dataset(
         subjects, generators = zip(*(make_subject(i, s, sampling) for i, s in enumerate(seeds)))
         rng_random, rng_subject = (np.random.default_rng(s) for s in split_root.spawn(2))
         codes_random = split_random(n_rows, rng_random)
-        codes_subject = split_subjects([(s.bmi_class, s.sex) for s in subjects], rng_subject)
+        codes_subject = split_subjects([(s.bmi_class, s.sex, s.age_group) for s in subjects], rng_subject)
 
         bar = None
         if progress:
@@ -341,13 +363,12 @@ def generate_dataset(
         manifest_path = tmp / MANIFEST_FILE
         manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
 
-        # Move into place.
-        if not out.exists():
-            os.replace(tmp, out)
-        else:
-            for name in (DATASET_FILE, SCHEMA_FILE, MANIFEST_FILE):
-                os.replace(tmp / name, out / name)
-            tmp.rmdir()
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)  # mkdtemp creates 0700
+        for name in (DATASET_FILE, SCHEMA_FILE, MANIFEST_FILE):
+            (tmp / name).chmod(0o666 & ~umask)
+        _move_into_place(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -77,8 +77,15 @@ def posture_to_q(alpha, theta_h, theta_k, theta_n, x_hip=0.0, z_hip=0.0, *, offs
 
 
 def q_to_posture(q, *, offset: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Posture angles ``(alpha, theta_h, theta_k, theta_n)`` in rad from ``q`` of shape (..., 6)."""
-    q = np.asarray(q, dtype=float)
-    phi3, phi1, phi2, phi4 = q[..., 2], q[..., 3], q[..., 4], q[..., 5]
+    """Posture angles ``(alpha, theta_h, theta_k, theta_n)`` in rad from ``q`` of shape (..., 6).
+
+    ``q`` may also be a CasADi 6×1 column (``SX``/``MX``/``DM``); the angles are then CasADi
+    scalars built from ``q[2] … q[5]``.
+    """
+    if type(q).__module__.startswith("casadi"):  # symbolic: index the column, no numpy conversion
+        phi3, phi1, phi2, phi4 = q[2], q[3], q[4], q[5]
+    else:
+        q = np.asarray(q, dtype=float)
+        phi3, phi1, phi2, phi4 = q[..., 2], q[..., 3], q[..., 4], q[..., 5]
     theta_h = phi3 - phi1 + (math.pi if offset else 0.0)
     return phi3, theta_h, phi2 - phi1, phi4 - phi3

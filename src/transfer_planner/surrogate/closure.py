@@ -9,7 +9,6 @@ block of lifted feature columns (one matrix product per layer for all knots).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,7 +46,6 @@ class SurrogateHipMoment:
         if isinstance(query.q, (ca.SX, ca.MX)):
             if query.mu is None:
                 raise InputError("query.mu", None, "the surrogate needs the friction coefficient mu (> 0)")
-            q = query.q
-            X = casadi_features(model, q[2], q[2] - q[3] + math.pi, q[4] - q[3], q[5] - q[2], query.d_b, query.d_t, query.mu)
+            X = casadi_features(model, *q_to_posture(query.q), query.d_b, query.d_t, query.mu)
             return casadi_expression(self.weights, X)
         return evaluate_numpy(self.weights, self.features(model, query))

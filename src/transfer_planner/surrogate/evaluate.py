@@ -35,7 +35,7 @@ def _act_casadi(name: str, z):
         return ca.tanh(z)
     if name == "silu":
         return z * (0.5 * (1.0 + ca.tanh(0.5 * z)))
-    return ca.log1p(ca.exp(z))  # softplus (pre-activations stay far below exp's overflow at 709)
+    return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))  # softplus, finite for any z (like np.logaddexp)
 
 
 def evaluate_numpy(weights: SurrogateWeights, X) -> np.ndarray:

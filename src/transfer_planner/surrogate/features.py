@@ -23,8 +23,8 @@ radians, although the data files store degrees):
 
 Every scenario parameter that changes the reference label is an input; the BMI class is not,
 because it is a function of height and mass. The label is ``M_hip_Nm`` (hip moment, N·m, flexion
-sense). Feature matrices are time-major ``(n, N_FEATURES)`` in numpy and column-major
-``(N_FEATURES, n)`` in CasADi.
+sense). Feature matrices are row-major, samples × features ``(n, N_FEATURES)``, in numpy and
+features × samples ``(N_FEATURES, n)`` in CasADi.
 """
 
 from __future__ import annotations

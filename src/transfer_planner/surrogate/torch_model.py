@@ -10,7 +10,7 @@ from __future__ import annotations
 try:
     import torch
     from torch import nn
-except ImportError as exc:  # pragma: no cover - exercised through require_torch()
+except ImportError as exc:  # pragma: no cover - surrogate.train.train turns this into an InputError
     raise ImportError("torch is not installed: pip install transfer_planner[train]") from exc
 
 import numpy as np

@@ -43,7 +43,7 @@ from transfer_planner.surrogate.features import (
     require_columns,
 )
 from transfer_planner.surrogate.metrics import regression_metrics
-from transfer_planner.surrogate.weights import ACTIVATIONS, SurrogateWeights, save_weights
+from transfer_planner.surrogate.weights import ACTIVATIONS, SurrogateWeights, check_weights_path, save_weights
 
 log = logging.getLogger(__name__)
 
@@ -266,7 +266,10 @@ def _cosine_lr(progress: float, config: TrainConfig) -> float:
 
 def train(data: TrainingData, config: TrainConfig) -> TrainResult:
     """Fit the MLP; returns float64 weights (metadata filled in) and the loss history."""
-    from transfer_planner.surrogate import torch_model
+    try:
+        from transfer_planner.surrogate import torch_model  # the only torch import
+    except ImportError:
+        raise InputError("torch", "not installed", "training needs torch: pip install transfer_planner[train]") from None
 
     torch = torch_model.torch
     if config.device == "cuda" and not torch.cuda.is_available():
@@ -407,9 +410,12 @@ def _progress(total: int, enabled: bool):
 
 
 def train_from_file(data_path: str | Path, out_path: str | Path, config: TrainConfig) -> TrainResult:
-    """Load ``data_path``, train, and write ``out_path`` (``.npz`` + ``.json``)."""
-    if Path(out_path).suffix != ".npz":
-        raise InputError("--out", str(out_path), "the weights file must end in .npz")
+    """Load ``data_path``, train, and write ``out_path`` (``.npz`` + ``.json``).
+
+    Everything that can be checked before training is: the output path (suffix, folder
+    creatable and writable), the data's columns (no torch needed for that), then torch.
+    """
+    check_weights_path(out_path)
     data = load_training_data(data_path, config.split, config.seed)
     result = train(data, config)
     save_weights(out_path, result.weights)

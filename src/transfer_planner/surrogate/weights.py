@@ -178,6 +178,28 @@ def base_metadata(weights: SurrogateWeights) -> dict[str, Any]:
     }
 
 
+def check_weights_path(path: str | os.PathLike) -> Path:
+    """Check a weights target before any work: ``.npz`` suffix, folder creatable and writable.
+
+    Creates the folder if needed and writes (and removes) a probe file in it.
+
+    Raises
+    ------
+    InputError
+        Wrong suffix, or the folder cannot be created or written.
+    """
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise InputError("--out", str(path), "the weights file must end in .npz")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path.parent):
+            pass
+    except OSError as exc:
+        raise InputError("--out", str(path), f"cannot write to the folder {str(path.parent)!r} ({exc.strerror or exc})") from None
+    return path
+
+
 def save_weights(path: str | os.PathLike, weights: SurrogateWeights, metadata: Mapping[str, Any] | None = None) -> Path:
     """Write ``path`` (``.npz``) and its JSON sidecar atomically (nothing half-written).
 
@@ -192,11 +214,13 @@ def save_weights(path: str | os.PathLike, weights: SurrogateWeights, metadata: M
     Returns
     -------
     Path of the ``.npz``.
+
+    Raises
+    ------
+    InputError
+        Not a ``.npz`` path, or the files cannot be written (``OSError``).
     """
-    path = Path(path)
-    if path.suffix != ".npz":
-        raise InputError("--out", str(path), "the weights file must end in .npz")
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = check_weights_path(path)
     meta = dict(weights.metadata) | dict(metadata or {}) | base_metadata(weights)
     text = json.dumps(meta, indent=2, sort_keys=False, default=_json_default) + "\n"
     arrays = weights.arrays() | {"activation": np.array(weights.activation), "metadata_json": np.array(text)}
@@ -214,6 +238,8 @@ def save_weights(path: str | os.PathLike, weights: SurrogateWeights, metadata: M
             os.chmod(tmp, 0o666 & ~umask)  # NamedTemporaryFile creates 0600
         os.replace(tmp_npz, path)
         os.replace(tmp_json, sidecar_path(path))
+    except OSError as exc:
+        raise InputError("--out", str(path), f"cannot write the weights ({exc.strerror or exc})") from None
     finally:
         for tmp in (tmp_npz, tmp_json):
             if tmp and os.path.exists(tmp):
@@ -240,8 +266,8 @@ def load_weights(path: str | os.PathLike) -> SurrogateWeights:
     Raises
     ------
     InputError
-        Missing file, missing arrays, a sidecar that does not belong to the arrays, or weights
-        for another feature order.
+        Missing file, missing arrays, a sidecar that is not valid JSON or does not belong to the
+        arrays, or weights for another feature order.
     """
     path = Path(path)
     if not path.is_file():
@@ -258,11 +284,19 @@ def load_weights(path: str | os.PathLike) -> SurrogateWeights:
         raise InputError("weights", str(path), f"missing arrays {', '.join(missing) or 'W0'}")
     side = sidecar_path(path)
     if side.is_file():
-        meta = json.loads(side.read_text())
+        try:
+            meta = json.loads(side.read_text())
+        except (OSError, ValueError) as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+            raise InputError("weights", str(side), f"sidecar is not valid JSON ({exc}); delete it to use the copy inside the .npz") from None
     elif "metadata_json" in data:
-        meta = json.loads(str(data["metadata_json"]))
+        try:
+            meta = json.loads(str(data["metadata_json"]))
+        except ValueError as exc:
+            raise InputError("weights", str(path), f"metadata_json inside the .npz is not valid JSON ({exc})") from None
     else:
         meta = {}
+    if not isinstance(meta, dict):
+        raise InputError("weights", str(side if side.is_file() else path), "the metadata must be a JSON object")
     weights = SurrogateWeights(
         weights=tuple(data[f"W{i}"] for i in range(n_layers)),
         biases=tuple(data[f"b{i}"] for i in range(n_layers)),
