@@ -51,7 +51,8 @@ def main(argv=None):
     fids = [pmodel.getFrameId(f) for f in frames]
     rng = np.random.default_rng(0)
     Q = rng.uniform(model.lower, model.upper, size=(args.n, model.n_dof))
-    Q[:, :2] = rng.uniform(-1, 1, size=(args.n, 2))
+    base_xy = [j for j in model.group_indices("base") if model.joint_types[j] == "prismatic"]
+    Q[:, base_xy] = rng.uniform(-1, 1, size=(args.n, len(base_xy)))  # base translation: +-1 m
     Qp = np.zeros_like(Q)
     Qp[:, perm] = Q
 

@@ -135,9 +135,46 @@ def test_unreachable_target_is_named():
     assert not result.success and result.status is IKStatus.UNREACHABLE
     assert result.message.startswith("left arm: back support at (0.600, 0.300, 1.900) m is ")
     assert "beyond reach" in result.message and "right arm" not in result.message
+    assert "rad off the robot +x axis" in result.message  # the fit tilts the forearm: the angle is named
     assert 0.3 < result.distance_m["left"] < 0.8 and result.distance_m["right"] < 1e-6
     with pytest.raises(UnreachableError, match="left arm"):
         result.raise_for_status()
+
+
+def test_target_near_comfort_local_minimum_is_solved():
+    """Regression: starts near comfort all fall into a local minimum of the closest fit (~1 cm off);
+    the spread starts find the exact solution instead of a false UNREACHABLE."""
+    model = load_robot("nursing_robot")
+    result = solve_pad_ik(model, {"left": (0.6, 0.3, 1.18), "right": (0.6, -0.3, 0.95)})
+    assert result.success and result.status is IKStatus.SOLVED, result.message
+    assert np.all(model.within_limits(result.q)) and max(result.residuals.values()) < TOL_M
+    assert "robot/joint_limits" not in result.residuals  # iterates stay inside the bounds: no residual
+
+
+def test_clearly_unreachable_target_distance():
+    model = load_robot("nursing_robot")
+    result = solve_pad_ik(model, {"left": (0.6, 0.3, 2.6), "right": (0.6, -0.3, 0.95)})
+    assert result.status is IKStatus.UNREACHABLE and result.message.startswith("left arm: left support at ")
+    # shoulder at ~1.24 m, upper arm 0.38 m, pad radius 0.06 m: the top of the pad reaches ~1.7 m at most
+    assert 0.8 < result.distance_m["left"] < 1.1 and result.distance_m["right"] < 1e-6
+
+
+def test_head_side_minus_one_through_support_ik():
+    model = load_robot("nursing_robot")
+    placement = PatientPlacement(hip_robot_m=(0.6, 0.0, 0.95), hip_patient_m=(0.1, 0.2), head_side=-1)
+    result = solve_support_ik(model, (0.4, 0.25), (-0.2, 0.2), placement)
+    assert result.success, result.message
+    assert dict(result.arm_support) == {"left": "thigh", "right": "back"}
+    np.testing.assert_allclose(result.supports_robot_m["right"], [0.6, -0.3, 1.0])
+    np.testing.assert_allclose(result.supports_robot_m["left"], [0.6, 0.3, 0.95])
+
+
+def test_pad_margin_must_fit_the_pad():
+    model = load_robot("nursing_robot")
+    target = {"left": (0.6, 0.3, 1.0), "right": (0.6, -0.3, 1.0)}
+    with pytest.raises(InputError, match=r"IKSettings\.pad_margin_m = 0\.25: allowed range is \[0, 0\.25\) m"):
+        solve_pad_ik(model, target, settings=IKSettings(pad_margin_m=0.25))
+    assert solve_pad_ik(model, target, settings=IKSettings(pad_margin_m=0.2)).success
 
 
 def test_bad_ik_input():

@@ -32,15 +32,41 @@ def test_structure_and_limits(name):
         assert np.all(model.within_limits(model.configuration(config)))
 
 
-@pytest.mark.parametrize("name", ROBOTS)
-def test_inertias_physically_valid(name):
-    model = load_robot(name)
-    for i, link in enumerate(model.link_names):
-        if model.link_mass[i] == 0:
-            continue
-        ev = np.linalg.eigvalsh(model.link_inertia[i])
-        assert ev[0] > 0, link
-        assert ev[2] <= ev[0] + ev[1], link
+def _copy_robot(tmp_path, urdf_edit=None, yaml_edit=None, name="r"):
+    """Copy of the packaged nursing_robot (URDF + side file) with text edits; returns the URDF path."""
+    src = packaged_urdf("nursing_robot")
+    urdf_text, yaml_text = src.read_text(), src.with_name("nursing_robot.limits.yaml").read_text()
+    for old, new in (urdf_edit or {}).items():
+        assert old in urdf_text
+        urdf_text = urdf_text.replace(old, new, 1)
+    for old, new in (yaml_edit or {}).items():
+        assert old in yaml_text
+        yaml_text = yaml_text.replace(old, new, 1)
+    (tmp_path / f"{name}.urdf").write_text(urdf_text)
+    (tmp_path / f"{name}.limits.yaml").write_text(yaml_text)
+    return tmp_path / f"{name}.urdf"
+
+
+@pytest.mark.parametrize(
+    "old, new, needle",
+    [
+        ('<mass value="1"/>', '<mass value="0"/>', "mass"),
+        ('ixx="0.0018"', 'ixx="-0.0018"', "principal moments must be > 0"),
+        ('ixx="0.0018"', 'ixx="0.1"', "triangle inequality"),
+    ],
+)
+def test_invalid_inertia_is_rejected(tmp_path, old, new, needle):
+    with pytest.raises(InputError, match=needle):
+        load_robot(_copy_robot(tmp_path, urdf_edit={old: new}))
+
+
+def test_pair_effort_must_match_motor_torque(tmp_path):
+    urdf = _copy_robot(tmp_path, yaml_edit={"motor_torque_Nm: 120.0": "motor_torque_Nm: 121.0"})
+    with pytest.raises(InputError, match=r"left_upper_arm_yaw\.limit\.effort.*2 x motor_torque_Nm = 242"):
+        load_robot(urdf)
+    # within 1e-9 relative is accepted
+    urdf = _copy_robot(tmp_path, yaml_edit={"motor_torque_Nm: 120.0": "motor_torque_Nm: 120.00000000001"})
+    assert load_robot(urdf).n_dof == 17
 
 
 def test_model_is_frozen():
@@ -75,5 +101,5 @@ def test_bad_inputs_raise_input_error(tmp_path):
         load_robot(bad)
     broken = tmp_path / "broken.urdf"
     broken.write_text("<robot name='x'><link name='a'>")
-    with pytest.raises(InputError, match="URDF"):
+    with pytest.raises(InputError, match="is not valid XML"):
         load_robot(broken)

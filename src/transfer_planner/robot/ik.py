@@ -28,11 +28,15 @@ Redundancy (2 torso + 2 × 4 arm joints for 8 equations) is resolved by minimizi
 mid-range and steep near the limits). Solver: scipy SLSQP with analytic gradients from a few
 deterministic starts, then Gauss-Newton polishing of the equality residuals to ~1e-12.
 
-Unreachable targets are reported by name: a bounded least-squares fit of the same residuals, with
-priority on one arm, gives how far that arm's support point is from its closest reachable forearm
-placement; arms that cannot reach even with priority are named (both, with the joint fit's
-distances, if each is reachable alone but not together), e.g.
-``left arm: back support at (0.600, 0.350, 1.600) m is 0.123 m beyond reach``.
+Unreachable targets are reported by name: a bounded least-squares fit of the same residuals
+(analytic Jacobian, from the solver's result and a few deterministic spread starts: comfort, range
+midpoint, comfort moved half-way to each limit), with priority on one arm, gives how far that
+arm's support point is from its closest forearm placement; arms that cannot reach even with
+priority are named (if each is reachable alone but not together, the arms the joint fit misses are
+named "together with the other arm"), e.g.
+``left arm: back support at (0.600, 0.350, 1.600) m is 0.123 m beyond reach``. When the fit has
+to tilt the forearm to get there, the message names the angle. A fit that misses by less than
+0.1 mm is not called unreachable: the result is NOT_CONVERGED.
 """
 
 from __future__ import annotations
@@ -64,6 +68,13 @@ __all__ = [
     "solve_support_ik",
     "support_points_robot",
 ]
+
+
+_CLEARLY_OUT_M = 1e-4
+"""A closest fit missing by more than this (m) is reported UNREACHABLE; less is NOT_CONVERGED."""
+
+_CLEARLY_MISALIGNED_RAD = 0.01
+"""A closest fit with its forearm further than this (rad) off ``+x`` has the angle named in the message."""
 
 
 class UnreachableError(TransferPlannerError):
@@ -124,11 +135,13 @@ class IKSettings:
     Attributes
     ----------
     weight_torso, weight_arm : float
-        Weights of the distance to the comfortable configuration (per normalized joint).
+        Weights of the distance to the comfortable configuration, dimensionless (each joint's
+        offset is divided by its range, so the terms are dimensionless too).
     weight_limits : float
-        Weight of the joint-limit-distance term.
+        Weight of the joint-limit-distance term, dimensionless (joints scaled by their half range).
     pad_margin_m : float
-        The support point must lie at least this far inside each end of the pad, m.
+        The support point must lie at least this far inside each end of the pad, m; must be
+        ``< length / 2`` of the shorter pad (checked by the solver, which knows the robot).
     tol_m, tol_rad : float
         Acceptance tolerances on the support offset (m) and forearm-axis angle (rad).
     max_iter : int
@@ -174,9 +187,12 @@ class SupportIKResult:
     residuals : Mapping[str, float]
         Constraint violations by name, all ``>= 0`` (0 = satisfied):
         ``robot/<side>/forearm_axis`` (rad), ``robot/<side>/support_offset`` (m),
-        ``robot/<side>/support_outside_pad`` (m), ``robot/joint_limits`` (rad or m).
+        ``robot/<side>/support_outside_pad`` (m). Joint limits are always met (every iterate is
+        kept inside the bounds), so they have no residual.
     distance_m : Mapping[str, float]
-        Per side, how far the support point is from the closest reachable placement, m (0 if solved).
+        Per side, how far the support point is from the closest placement the bounded fit found, m
+        (0 if solved or not converged). The fit trades forearm alignment for reach: when its
+        forearm is off the robot ``+x`` axis, ``message`` names that angle.
     arm_support : Mapping[str, str]
         Which support each arm takes (``left``/``right`` -> label such as ``back``/``thigh``).
     supports_robot_m : Mapping[str, ndarray]
@@ -381,15 +397,11 @@ class _Problem:
             res[f"robot/{s}/support_offset"] = float(lateral)
             res[f"robot/{s}/support_outside_pad"] = float(outside)
             dist[s] = float(math.hypot(lateral, outside))
-        res["robot/joint_limits"] = float(max(0.0, np.max(self.lo - x), np.max(x - self.hi)))
         return res, dist
 
     def ok(self, res):
         tol_m, tol_rad = self.settings.tol_m, self.settings.tol_rad
-        return all(
-            v <= (tol_rad if k.endswith("forearm_axis") else tol_m if not k.endswith("joint_limits") else 1e-12)
-            for k, v in res.items()
-        )
+        return all(v <= (tol_rad if k.endswith("forearm_axis") else tol_m) for k, v in res.items())
 
     def polish(self, x, n_steps=6):
         """Gauss-Newton (minimum-norm) steps on the equality residuals, kept inside the bounds."""
@@ -404,8 +416,12 @@ class _Problem:
     def closest(self, x0, weights=None):
         """Bounded least squares of all residuals (hinge on the pad interval): the closest placement.
 
-        ``weights`` (side -> float) scales each arm's residuals; a large weight on one arm asks how
-        close the other can get while that one stays on its target.
+        Residuals per arm: ``a - d`` (3, so a reversed forearm is not a fit), the axis offset from
+        ``c`` along ``e1``, ``e2`` (m) and the hinge ``max(0, |t| - half)`` (m), with an analytic
+        Jacobian. ``weights`` (side -> float) scales each arm's residuals; a large weight on one
+        arm asks how close the other can get while that one stays on its target.
+
+        Returns ``(x, cost)`` with ``cost`` the least-squares cost ``0.5 * |r|^2``.
         """
         weights = weights or {s: 1.0 for s in SIDES}
 
@@ -414,15 +430,46 @@ class _Problem:
             out = []
             for s, f in zip(SIDES, self.frames):
                 p, R, _ = kin[f]
-                off = p - self.c[s]
+                a, off = R[:, 0], p - self.c[s]
                 t = off @ self.d
-                out += [weights[s] * v for v in (R[:, 0] @ self.e1, R[:, 0] @ self.e2, off @ self.e1, off @ self.e2,
-                                                 max(0.0, abs(t) - self.half[s]))]
+                out += [weights[s] * v for v in (a @ self.e1, a @ self.e2, a @ self.d - 1.0, off @ self.e1,
+                                                 off @ self.e2, max(0.0, abs(t) - self.half[s]))]
             return np.array(out)
 
-        sol = optimize.least_squares(fun, np.clip(x0, self.lo, self.hi), bounds=(self.lo, self.hi),
-                                     method="trf", x_scale="jac", max_nfev=400)
-        return sol.x
+        def jac(x):
+            kin = self._eval(x)
+            rows = []
+            for s, f in zip(SIDES, self.frames):
+                p, R, J = kin[f]
+                a, off = R[:, 0], p - self.c[s]
+                Jv, Jw = J[:3, self.active], J[3:, self.active]
+                t = off @ self.d
+                hinge = np.sign(t) * (self.d @ Jv) if abs(t) > self.half[s] else np.zeros(self.active.size)
+                rows += [weights[s] * r for r in (np.cross(a, self.e1) @ Jw, np.cross(a, self.e2) @ Jw,
+                                                  np.cross(a, self.d) @ Jw, self.e1 @ Jv, self.e2 @ Jv, hinge)]
+            return np.array(rows)
+
+        sol = optimize.least_squares(fun, np.clip(x0, self.lo, self.hi), jac=jac, bounds=(self.lo, self.hi),
+                                     method="trf", x_scale="jac", max_nfev=200)
+        return sol.x, float(sol.cost)
+
+    def closest_multi(self, seeds, weights=None):
+        """:meth:`closest` from each seed; the fit with the smallest cost (stops at an exact fit)."""
+        best = None
+        for x0 in seeds:
+            x, cost = self.closest(x0, weights)
+            if best is None or cost < best[1]:
+                best = (x, cost)
+            if cost < 1e-20:
+                break
+        return best[0]
+
+
+def _fit_seeds(prob: _Problem, x):
+    """Deterministic, spread starts of the closest-placement fit: ``x``, comfort, range midpoint,
+    and comfort moved half-way to the lower and to the upper limits."""
+    return [np.clip(x, prob.lo, prob.hi), prob.comfort, prob.mid,
+            0.5 * (prob.comfort + prob.lo), 0.5 * (prob.comfort + prob.hi)]
 
 
 def _starts(prob: _Problem, x_start):
@@ -477,6 +524,10 @@ def solve_pad_ik(model: RobotModel, supports_robot_m: Mapping, *, labels: Mappin
     if q_start.ndim != 1:
         raise InputError("q_start", q_start.shape, f"expected shape ({model.n_dof},)")
 
+    half_min = 0.5 * min(model.pads[s].length_m for s in SIDES)
+    if not settings.pad_margin_m < half_min:
+        raise InputError("IKSettings.pad_margin_m", settings.pad_margin_m,
+                         f"allowed range is [0, {half_min:g}) m for {model.name} (half the pad length)")
     prob = _Problem(model, supports, q_start, settings, kinematics)
     cons = [
         {"type": "eq", "fun": prob.eq, "jac": prob.deq},
@@ -496,38 +547,46 @@ def solve_pad_ik(model: RobotModel, supports_robot_m: Mapping, *, labels: Mappin
         if prob.ok(res):
             break
         if x_closest is None:  # first failure: is the target reachable at all?
-            x_closest = prob.polish(prob.closest(x))
+            x_closest = prob.polish(prob.closest_multi(_fit_seeds(prob, x)))
             res_c, dist_c = prob.report(x_closest)
+            if prob.ok(res_c):
+                best = (x_closest, res_c, dist_c)
             if max(dist_c.values()) > 0.05:
                 break  # clearly unreachable: no point in more starts
             starts.insert(0, x_closest)  # (nearly) reachable: start SLSQP from the closest point
-            if prob.ok(res_c):
-                best = (x_closest, res_c, dist_c)
     x, res, dist = best
     if prob.ok(res):
         status, message = IKStatus.SOLVED, "both forearms horizontal under their support points"
         dist = {s: 0.0 for s in SIDES}
     else:
-        x_c = x_closest if x_closest is not None else prob.polish(prob.closest(x))
+        x_c = x_closest
         res_c, dist_joint = prob.report(x_c)
         # how far each arm misses when it has priority over the other (i.e. on its own)
-        dist = {}
+        dist, angle = {}, {}
         for s in SIDES:
-            x_s = prob.closest(x_c, {o: (1e3 if o == s else 1.0) for o in SIDES})
-            dist[s] = prob.report(x_s)[1][s]
-        far = {s: d for s, d in dist.items() if d > 1e-6}
-        if not far and max(dist_joint.values()) > 1e-6:  # each alone reachable, not both together
-            far = dict(dist_joint)
+            weights = {o: (1e3 if o == s else 1.0) for o in SIDES}
+            res_s, dist_s = prob.report(prob.closest_multi(_fit_seeds(prob, x_c), weights))
+            dist[s], angle[s] = dist_s[s], res_s[f"robot/{s}/forearm_axis"]
+        clear = max(_CLEARLY_OUT_M, 10 * settings.tol_m)  # below this, a miss is the solver's, not the robot's
+        far = {s: d for s, d in dist.items() if d > clear}
+        together = not far
+        if together:  # each alone reachable, not both together: name the joint fit's misses
+            far = {s: d for s, d in dist_joint.items() if d > clear}
+            angle = {s: res_c[f"robot/{s}/forearm_axis"] for s in SIDES}
         if far:
             status, x, res = IKStatus.UNREACHABLE, x_c, res_c
             message = "; ".join(
                 f"{s} arm: {labels[s]} at ({supports[s][0]:.3f}, {supports[s][1]:.3f}, {supports[s][2]:.3f}) m "
-                f"is {d:.3f} m beyond reach" for s, d in far.items())
+                f"is {d:.3g} m beyond reach" + (" together with the other arm" if together else "")
+                + (f" (closest fit has the forearm {angle[s]:.2f} rad off the robot +x axis)"
+                   if angle[s] > _CLEARLY_MISALIGNED_RAD else "")
+                for s, d in far.items())
             dist = {s: float(far.get(s, 0.0)) for s in SIDES}
         else:
             status = IKStatus.NOT_CONVERGED
             worst = max(res, key=res.get)
             message = f"no solution within tolerance: {worst} = {res[worst]:.3g}"
+            dist = {s: 0.0 for s in SIDES}
     result = SupportIKResult(
         success=status is IKStatus.SOLVED,
         status=status,

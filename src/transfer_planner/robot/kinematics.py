@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import re
+import weakref
 
 import casadi as ca
 import numpy as np
@@ -226,14 +227,14 @@ class _CasadiOps:
 # constants derived from the model (cached per model object; the model itself is frozen)
 # ---------------------------------------------------------------------------------------------
 
-_CONSTANTS: dict[int, tuple] = {}
+_CONSTANTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""model -> constants; an entry goes with its model (models compare and hash by identity)."""
 
 
 def _constants(model: RobotModel):
-    key = id(model)
-    hit = _CONSTANTS.get(key)
-    if hit is not None and hit[0] is model:
-        return hit[1]
+    hit = _CONSTANTS.get(model)
+    if hit is not None:
+        return hit
     n = len(model.node_names)
     R0 = model.node_origin[:, :3, :3]
     p0 = model.node_origin[:, :3, 3]
@@ -258,7 +259,7 @@ def _constants(model: RobotModel):
         parent=[int(x) for x in model.node_parent], q_index=[int(x) for x in model.node_q_index],
         axis=[model.node_axis[i] for i in range(n)], ancestors={}, needed={},
     )
-    _CONSTANTS[key] = (model, consts)
+    _CONSTANTS[model] = consts
     return consts
 
 

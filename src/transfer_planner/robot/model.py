@@ -20,12 +20,15 @@ import dataclasses
 import logging
 import math
 import os
+import re
 import types
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
+import pydantic
 import yaml
 
 from transfer_planner.errors import InputError
@@ -107,7 +110,7 @@ class CoupledPair:
             raise InputError(f"coupled_pairs.{self.name}.motor_torque_Nm", self.motor_torque_Nm, "must be > 0")
 
 
-@dataclasses.dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True, eq=False, weakref_slot=True)
 class RobotModel:
     """Frozen kinematic tree and limits of a robot, parsed from URDF + side file.
 
@@ -331,19 +334,24 @@ def limits_path_for(urdf_path) -> Path:
     return p.with_name(p.stem + ".limits.yaml")
 
 
-def _rpy_matrix(R: np.ndarray) -> np.ndarray:
-    return np.asarray(R, dtype=float)[:3, :3]
-
-
 def _parse_urdf(path: Path):
     import yourdfpy  # local import: parsing is done once, at load time
 
+    try:  # yourdfpy logs XML errors itself (and then fails obscurely): check the XML first
+        ElementTree.parse(path)
+    except ElementTree.ParseError as exc:
+        raise InputError("urdf", str(path), f"is not valid XML: {str(exc).splitlines()[0]}") from None
+    yourdfpy_logger = logging.getLogger("yourdfpy")
+    level = yourdfpy_logger.level
+    yourdfpy_logger.setLevel(logging.CRITICAL + 1)  # our InputError is the one message
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
         )
     except Exception as exc:  # yourdfpy raises many types (lxml, URDFError, ...)
         raise InputError("urdf", str(path), f"not a readable URDF ({type(exc).__name__}: {exc})".splitlines()[0]) from None
+    finally:
+        yourdfpy_logger.setLevel(level)
     return urdf.robot
 
 
@@ -385,7 +393,45 @@ def _pad_spec(side: str, frame: str, link, path: Path) -> PadSpec:
                    length_m=float(cyl[0].geometry.cylinder.length))
 
 
-def _read_side_file(path: Path) -> dict:
+class _Strict(pydantic.BaseModel):
+    model_config = pydantic.ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class _JointLimitsSpec(_Strict):
+    max_acceleration: float
+    max_jerk: float
+
+
+class _CoupledPairSpec(_Strict):
+    joints: list[str]
+    motor_torque_Nm: float
+
+
+class _GroupsSpec(_Strict):
+    base: list[str] = []
+    torso: list[str] = []
+    left: list[str] = []
+    right: list[str] = []
+
+
+class _PadsSpec(_Strict):
+    left: str
+    right: str
+
+
+class _SideFile(_Strict):
+    """Schema of ``<urdf stem>.limits.yaml`` (types and keys; values are checked by the model)."""
+
+    robot: str | None = None
+    joints: dict[str, _JointLimitsSpec] | None = None
+    coupled_pairs: dict[str, _CoupledPairSpec] | None = None
+    groups: _GroupsSpec | None = None
+    pads: _PadsSpec | None = None
+    configurations: dict[str, dict[str, float] | None] | None = None
+    comfort: str | None = None
+
+
+def _read_side_file(path: Path) -> _SideFile:
     if not path.is_file():
         raise InputError("limits", str(path), "side file <urdf stem>.limits.yaml not found next to the URDF")
     try:
@@ -394,11 +440,15 @@ def _read_side_file(path: Path) -> dict:
         raise InputError("limits", str(path), f"not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict):
         raise InputError("limits", str(path), "expected a mapping at the top level")
-    allowed = {"robot", "joints", "coupled_pairs", "groups", "pads", "configurations", "comfort"}
-    unknown = set(data) - allowed
-    if unknown:
-        raise InputError("limits", sorted(unknown), f"unknown keys in {path.name}; allowed: {sorted(allowed)}")
-    return data
+    try:
+        return _SideFile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        err = exc.errors()[0]
+        # union members add their type name to the location (e.g. ``dict[str,...]``): drop those
+        loc = [str(k) for k in err["loc"] if not (isinstance(k, str) and ("[" in k or k in ("none", "function-after")))]
+        field = ".".join(["limits", *loc])
+        allowed = "unknown key" if err["type"] == "extra_forbidden" else re.sub(r" or instance of \w+", "", err["msg"])
+        raise InputError(field, err.get("input"), f"{allowed} in {path.name} (see data/robots/README.md)") from None
 
 
 def load_robot(urdf_path=None, limits_path=None) -> RobotModel:
@@ -419,7 +469,9 @@ def load_robot(urdf_path=None, limits_path=None) -> RobotModel:
     Raises
     ------
     InputError
-        Missing or malformed file, unsupported joint type, invalid inertia or limits.
+        Missing or malformed file (not XML, side-file section of the wrong type or with unknown
+        keys), unsupported joint type, invalid inertia or limits, coupled-pair URDF effort other
+        than 2 x motor_torque_Nm.
     """
     if urdf_path is None:
         urdf_path = packaged_urdf("nursing_robot")
@@ -431,8 +483,8 @@ def load_robot(urdf_path=None, limits_path=None) -> RobotModel:
     robot = _parse_urdf(path)
     root, links, order, parents = _topological_nodes(robot, path)
     side = _read_side_file(Path(limits_path) if limits_path is not None else limits_path_for(path))
-    if side.get("robot", robot.name) != robot.name:
-        raise InputError("limits.robot", side["robot"], f"side file is for another robot; the URDF is {robot.name!r}")
+    if side.robot is not None and side.robot != robot.name:
+        raise InputError("limits.robot", side.robot, f"side file is for another robot; the URDF is {robot.name!r}")
 
     n_nodes = len(order)
     origin = np.zeros((n_nodes, 4, 4))
@@ -470,38 +522,42 @@ def load_robot(urdf_path=None, limits_path=None) -> RobotModel:
 
     acc = np.full(n_dof, np.inf)
     jerk = np.full(n_dof, np.inf)
-    for name, spec in (side.get("joints") or {}).items():
+    for name, spec in (side.joints or {}).items():
         if name not in joint_names:
             raise InputError("limits.joints", name, f"unknown joint; expected one of {tuple(joint_names)}")
         j = joint_names.index(name)
-        acc[j] = float(spec["max_acceleration"])
-        jerk[j] = float(spec["max_jerk"])
+        acc[j] = spec.max_acceleration
+        jerk[j] = spec.max_jerk
     missing = [joint_names[j] for j in range(n_dof) if not np.isfinite(acc[j])]
     if missing:
         logger.warning("%s: no acceleration/jerk limits for %s (treated as unlimited)", path.name, missing)
 
     pairs = []
-    for pname, spec in (side.get("coupled_pairs") or {}).items():
-        pair = CoupledPair(name=pname, joints=tuple(spec["joints"]), motor_torque_Nm=float(spec["motor_torque_Nm"]))
+    for pname, spec in (side.coupled_pairs or {}).items():
+        pair = CoupledPair(name=pname, joints=tuple(spec.joints), motor_torque_Nm=spec.motor_torque_Nm)
         for j in pair.joints:
             if j not in joint_names:
                 raise InputError(f"coupled_pairs.{pname}", j, "unknown joint")
+            effort, expected = lim[joint_names.index(j), 3], 2.0 * pair.motor_torque_Nm
+            if not abs(effort - expected) <= 1e-9 * expected:
+                raise InputError(f"{j}.limit.effort", float(effort),
+                                 f"coupled pair {pname} needs the URDF effort = 2 x motor_torque_Nm = {expected:g}")
         pairs.append(pair)
 
-    groups = {g: tuple((side.get("groups") or {}).get(g, ())) for g in GROUPS}
+    groups = {g: tuple(getattr(side.groups, g) if side.groups is not None else ()) for g in GROUPS}
     pads = {}
-    for s, frame in (side.get("pads") or {}).items():
+    for s, frame in (dict(side.pads) if side.pads is not None else {}).items():
         if frame not in links:
             raise InputError(f"pads.{s}", frame, "no such link in the URDF")
         pads[s] = _pad_spec(s, frame, links[frame], path)
 
     configs = {}
-    for cname, values in (side.get("configurations") or {"home": {}}).items():
+    for cname, values in (side.configurations or {"home": {}}).items():
         qc = np.zeros(n_dof)
         for jn, v in (values or {}).items():
             if jn not in joint_names:
                 raise InputError(f"configurations.{cname}", jn, "unknown joint")
-            qc[joint_names.index(jn)] = float(v)
+            qc[joint_names.index(jn)] = v
         inside = (qc >= lim[:, 0]) & (qc <= lim[:, 1])
         if not inside.all():
             j = int(np.flatnonzero(~inside)[0])
@@ -534,7 +590,7 @@ def load_robot(urdf_path=None, limits_path=None) -> RobotModel:
         pads=types.MappingProxyType(pads),
         coupled_pairs=tuple(pairs),
         configurations=types.MappingProxyType(configs),
-        comfort=str(side.get("comfort", "home")),
+        comfort=side.comfort if side.comfort is not None else "home",
     )
 
 

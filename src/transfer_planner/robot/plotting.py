@@ -66,8 +66,7 @@ def draw_robot(model: RobotModel, q, title: str | None = None) -> Figure:
                 ax.fill(p[a] + pad.radius_m * np.cos(t), p[b] + pad.radius_m * np.sin(t),
                         color=_COLORS[pad.side], alpha=0.3, lw=1)
                 continue
-            n = np.array([-d[1], d[0]])
-            n = n / np.linalg.norm(n) * pad.radius_m if np.linalg.norm(n) > 1e-9 else np.array([pad.radius_m, 0.0])
+            n = np.array([-d[1], d[0]]) / np.linalg.norm(d) * pad.radius_m  # |d| >= radius > 0 here
             corners = np.array([ends[0, [a, b]] + n, ends[1, [a, b]] + n, ends[1, [a, b]] - n, ends[0, [a, b]] - n,
                                 ends[0, [a, b]] + n])
             ax.fill(corners[:, 0], corners[:, 1], color=_COLORS[pad.side], alpha=0.3, lw=1)
