@@ -11,7 +11,7 @@ import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import yaml
@@ -32,6 +32,9 @@ from transfer_planner.human.mechanics import (
 from transfer_planner.human.model import HumanModel
 from transfer_planner.human.posture import check_posture_deg, posture_to_q
 from transfer_planner.human.pressure import DEFAULT_BACK, DEFAULT_THIGH, ContactPressure, line_contact_pressure
+
+if TYPE_CHECKING:  # the robot package is imported only when a scenario has a robot section
+    from transfer_planner.robot import JointLoadReport, PadLoad, RobotModel, SupportIKResult
 
 
 SINGULAR_SUPPORT = 1e-3
@@ -149,19 +152,19 @@ class ForcesCase:
 class RobotSupport:
     """The robot's support pose under the two contacts and its joint loads."""
 
-    robot: Any
-    ik: Any
-    pad_loads: tuple
-    joint_loads: Any
+    robot: RobotModel
+    ik: SupportIKResult
+    pad_loads: tuple[PadLoad, ...]
+    joint_loads: JointLoadReport | None
+    """``None`` when the IK did not converge (see ``ik.status``)."""
 
     def to_dict(self) -> dict[str, Any]:
-        names = self.robot.joint_names
+        """JSON-ready dictionary (joint values keyed by joint name, SI units)."""
+        out = {"robot": self.robot.name, "ik_status": self.ik.status.name, "ik_message": self.ik.message}
         if self.joint_loads is None:
-            return {"robot": self.robot.name, "ik_status": self.ik.status.name, "ik_message": self.ik.message}
-        return {
-            "robot": self.robot.name,
-            "ik_status": self.ik.status.name,
-            "ik_message": self.ik.message,
+            return out
+        names = self.robot.joint_names
+        return out | {
             "arm_support": dict(self.ik.arm_support),
             "pad_force_on_robot_N": {pad.side: list(pad.force_N) for pad in self.pad_loads},
             "q": {name: float(v) for name, v in zip(names, self.ik.q)},
