@@ -5,11 +5,14 @@
 * ``segments``: ruckig jerk-limited state-to-state motions and safe stops;
 * ``verify``: dense re-check of any time-parameterized trajectory against every robot and
   human-side limit, by name, with the time of the worst violation;
+* ``base_travel``: the largest base acceleration of the carry (friction, pressure, ``N_min``, head
+  acceleration; closed form from the mechanics) and the comfort jerk bound;
 * ``limits`` (``HumanLimits``, ``PathLayout``) and ``trajectory`` (the ``TimeParameterized``
   protocol, ``TimeScaled``, ``SampledTrajectory``) are shared by the three.
 """
 
-from transfer_planner.timing.limits import ContactLoads, HumanLimits, PathLayout
+from transfer_planner.timing.base_travel import COMFORT_JERK_M_S3, BaseTravelLimits, BaseTravelStatus, base_travel_limits
+from transfer_planner.timing.limits import ContactLoads, HumanLimits, PathLayout, verification_limits
 from transfer_planner.timing.retime import (
     ConstAccelTrajectory,
     GeometricPath,
@@ -26,6 +29,7 @@ from transfer_planner.timing.trajectory import SampledTrajectory, TimeParameteri
 from transfer_planner.timing.verify import LimitCheck, VerificationReport, VerifyStatus, verify_samples, verify_trajectory
 
 __all__ = [
+    "COMFORT_JERK_M_S3", "BaseTravelLimits", "BaseTravelStatus", "base_travel_limits", "verification_limits",
     "ConstAccelTrajectory", "ContactLoads", "GeometricPath", "HumanLimits", "JerkLimits", "LimitCheck", "PathLayout",
     "RetimeResult", "RetimeSettings", "RetimeStatus", "SampledTrajectory", "SegmentPlanner", "SegmentResult",
     "SegmentStatus", "TimeParameterized", "TimeScaled", "VerificationReport", "VerifyStatus", "clip_to_limits", "geometric_path",

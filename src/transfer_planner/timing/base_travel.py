@@ -1,0 +1,210 @@
+"""Acceleration and jerk bounds of the base travel (bed → chair) from the human–robot mechanics.
+
+While the robot carries the patient in the carry posture and its base translates with acceleration
+``a`` along a direction ``d = (d_x, d_z)`` of the patient plane (horizontal travel: ``d = (±1, 0)``),
+every point of the patient accelerates by ``a d`` and nothing rotates: ``qd = 0`` (a pure
+translation has no velocity-dependent inertia) and ``qdd = a [d_x, d_z, 0, 0, 0, 0]``. The loads are
+then exactly affine in ``a`` (D'Alembert terms of ``mechanics.load_family``; the closure is
+quasi-static, its squeeze is the one at the carry posture and does not depend on ``a``):
+
+    w(a) = w_0 + a w_1,     w = [N_b, f_b, N_t, f_t],
+
+with ``w_0`` the static loads and ``w_1`` the offset of ``load_family(q, 0, [d, 0, 0, 0, 0], g = 0)``.
+Every human-side limit of the timing stage is a linear row in ``w`` (``retime.human_load_rows``:
+``N >= N_min``, ``N <= N(p_limit)`` — the force at which the monotone pressure model reaches the
+region's pressure limit, so ``pressure <= limit`` exactly — and the friction cones with the safety
+margin, ``|f| <= (1 - margin) mu N``), so each row bounds ``a`` on each side in closed form:
+``a <= (g - F w_0) / (F w_1)`` where ``F w_1 > 0`` and ``-a <= (g - F w_0) / (-F w_1)`` where
+``F w_1 < 0``. The head-neck segment's centre of mass accelerates by ``a h_1``
+(``HumanLimits.head_acceleration``; ``|h_1| = 1`` for a pure translation), bounded by the
+scenario's head-acceleration limit. The largest admissible acceleration of each sign is the
+smallest of these bounds — exact, no search — and the row that gives it is reported by name.
+
+Only in-plane travel is modelled: the sagittal mechanics has no out-of-plane loads, so a base
+acceleration perpendicular to the patient plane (robot ``x``) is not assessed here.
+
+Jerk. The quasi-static mechanics has no jerk dependence (loads depend on ``a``, not on ``da/dt``),
+so the jerk bound is a comfort figure, not a mechanics result: ``COMFORT_JERK_M_S3``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from transfer_planner.errors import InputError
+from transfer_planner.human.mechanics import load_family
+from transfer_planner.timing.limits import HumanLimits
+
+COMFORT_JERK_M_S3 = 0.5
+"""Jerk bound of the base travel, m/s³: "a ≤ 1 m/s², jerk ≤ 0.5 m/s³ not felt uncomfortable by most
+passengers" — rule of thumb of a technical note on passenger comfort in automated vehicles citing
+de Winkel et al. 2023, "Standards for passenger comfort in automated vehicles: acceleration and
+jerk", Appl Ergon 106, and Bae et al., arXiv:2001.03908 (secondary source; the lateral figure there
+is 0.42 m/s³, public-transport longitudinal 0.3–0.9 m/s³). Not derived from the mechanics, which
+has no jerk dependence."""
+
+LOAD_ROWS = ("N_back", "f_back", "N_thigh", "f_thigh")
+HEAD_ROW = "patient/head_acceleration"
+
+
+class BaseTravelStatus(enum.Enum):
+    OK = "ok"
+    INFEASIBLE_AT_REST = "infeasible_at_rest"
+    """A human-side limit already fails with the base at rest in the carry posture."""
+
+
+@dataclass(frozen=True, slots=True)
+class BaseTravelLimits:
+    """Result of ``base_travel_limits``.
+
+    Attributes
+    ----------
+    success : bool
+    status : BaseTravelStatus
+    message : str
+    max_acceleration_m_s2 : float
+        Largest ``|a|`` admissible in both directions, ``min(forward, backward)``, m/s² (0 when infeasible).
+    max_jerk_m_s3 : float
+        Jerk bound, m/s³ (``COMFORT_JERK_M_S3`` unless given; see the module docstring).
+    binding : str
+        Constraint that fixes ``max_acceleration_m_s2`` (``contact/<region>/<row>``,
+        ``patient/head_acceleration`` or ``robot/...``).
+    forward_m_s2, backward_m_s2 : float
+        Largest acceleration along ``+direction`` and along ``-direction`` (magnitudes), m/s².
+    binding_forward, binding_backward : str
+    direction : tuple of float
+        Unit travel direction ``(d_x, d_z)`` in the patient plane.
+    per_constraint : Mapping[str, tuple of float]
+        Each constraint alone: ``(forward, backward)`` bound, m/s² (``inf`` where it never binds).
+    static_margin : Mapping[str, float]
+        Each row's slack at rest (``g - F w_0``; N, m/s² or N·m), ``< 0``: violated at rest.
+    """
+
+    success: bool
+    status: BaseTravelStatus
+    message: str
+    max_acceleration_m_s2: float
+    max_jerk_m_s3: float
+    binding: str
+    forward_m_s2: float
+    backward_m_s2: float
+    binding_forward: str
+    binding_backward: str
+    direction: tuple[float, float]
+    per_constraint: Mapping[str, tuple[float, float]]
+    static_margin: Mapping[str, float]
+
+
+def travel_state(q_carry, direction, acceleration_m_s2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``q, qd, qdd`` (n, 6) of the patient translated with acceleration(s) ``a`` along ``direction``."""
+    q = _check_q(q_carry)
+    d = _unit(direction)
+    a = np.atleast_1d(np.asarray(acceleration_m_s2, dtype=float))
+    qdd = np.zeros((a.size, 6))
+    qdd[:, 0], qdd[:, 1] = a * d[0], a * d[1]
+    return np.repeat(q[None], a.size, 0), np.zeros((a.size, 6)), qdd
+
+
+def base_travel_rows(human: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit_margin: float = 0.0):
+    """Named rows ``slope a <= slack`` of the human-side limits under a base acceleration ``a``.
+
+    Returns
+    -------
+    names : tuple of str
+    slope, slack : ndarray, shape (n_rows,)
+        Row ``k`` holds at acceleration ``a`` iff ``slope[k] a <= slack[k]`` (units of the row: N or m/s²).
+        The head row is the pair ``±|h_1| a <= limit``.
+    """
+    from transfer_planner.timing.retime import HUMAN_ROWS, human_load_rows
+
+    q = _check_q(q_carry)[None]
+    d = _unit(direction)
+    zeros = np.zeros_like(q)
+    s = human.squeeze_N(q)
+    w0 = np.array([float(np.asarray(getattr(load_family(human.human, q, zeros, zeros, human.d_back_m, human.d_thigh_m).at(s), n))[0])
+                   for n in LOAD_ROWS])
+    qdd = np.zeros_like(q)
+    qdd[0, :2] = d
+    off = load_family(human.human, q, zeros, qdd, human.d_back_m, human.d_thigh_m, g=0.0).offset
+    w1 = np.array([float(np.asarray(getattr(off, n))[0]) for n in LOAD_ROWS])
+    F, g = human_load_rows(human, limit_margin)
+    h1 = float(np.linalg.norm(human.head_acceleration(q, zeros, qdd)[0]))
+    head_limit = (1.0 - limit_margin) * human.head_acceleration_m_s2
+    names = tuple(n.rstrip("+-") for n in HUMAN_ROWS) + (HEAD_ROW, HEAD_ROW)
+    slope = np.concatenate([F @ w1, [h1, -h1]])
+    slack = np.concatenate([g - F @ w0, [head_limit, head_limit]])
+    return names, slope, slack
+
+
+def base_travel_limits(human_limits: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit_margin: float = 0.0,
+                       jerk_m_s3: float = COMFORT_JERK_M_S3) -> BaseTravelLimits:
+    """The largest base acceleration (both signs along ``direction``) keeping every human-side limit (module docstring).
+
+    Parameters
+    ----------
+    human_limits : HumanLimits
+        The plan's patient-side limits (contacts, closure, friction, ``N_min``, pressure, head bound).
+    q_carry : array_like, shape (6,)
+        The patient's carry posture ``[x_hip, z_hip, phi3, phi1, phi2, phi4]`` (m, rad).
+    direction : array_like, shape (2,)
+        Travel direction in the patient plane (normalized here); ``(1, 0)``: horizontal, towards the head.
+    limit_margin : float
+        Every limit derated by this fraction (``retime.human_load_rows``), in ``[0, 0.5]``.
+    jerk_m_s3 : float
+        Jerk bound to report, m/s³ (default the comfort figure ``COMFORT_JERK_M_S3``).
+    """
+    if not (isinstance(limit_margin, (int, float)) and 0.0 <= limit_margin <= 0.5):
+        raise InputError("base_travel.limit_margin", limit_margin, "must be in [0, 0.5]")
+    if not (isinstance(jerk_m_s3, (int, float)) and math.isfinite(jerk_m_s3) and jerk_m_s3 > 0):
+        raise InputError("base_travel.jerk_m_s3", jerk_m_s3, "must be a finite number > 0 (m/s^3)")
+    d = _unit(direction)
+    names, slope, slack = base_travel_rows(human_limits, q_carry, d, limit_margin=limit_margin)
+    return _solve_rows(names, slope, slack, d, float(jerk_m_s3))
+
+
+def _solve_rows(names, slope, slack, d, jerk) -> BaseTravelLimits:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fwd = np.where(slope > 0, slack / slope, np.inf)
+        bwd = np.where(slope < 0, slack / -slope, np.inf)
+    per: dict[str, tuple[float, float]] = {}
+    rest: dict[str, float] = {}
+    for k, name in enumerate(names):
+        f0, b0 = per.get(name, (np.inf, np.inf))
+        per[name] = (min(f0, float(fwd[k])), min(b0, float(bwd[k])))
+        rest[name] = min(rest.get(name, np.inf), float(slack[k]))
+    bad = [n for n, v in rest.items() if v < 0]
+    if bad:
+        worst = min(bad, key=rest.get)
+        return BaseTravelLimits(False, BaseTravelStatus.INFEASIBLE_AT_REST,
+                                f"{worst} fails with the base at rest in the carry posture (by {-rest[worst]:.4g})",
+                                0.0, jerk, worst, 0.0, 0.0, worst, worst, (float(d[0]), float(d[1])),
+                                MappingProxyType(per), MappingProxyType(rest))
+    kf, kb = int(np.argmin(fwd)), int(np.argmin(bwd))
+    a_f, a_b = float(fwd[kf]), float(bwd[kb])
+    a, binding = (a_f, names[kf]) if a_f <= a_b else (a_b, names[kb])
+    msg = (f"base acceleration up to {a:.4g} m/s^2 along ±({d[0]:.3g}, {d[1]:.3g}), limited by {binding} "
+           f"(forward {a_f:.4g} by {names[kf]}, backward {a_b:.4g} by {names[kb]}); jerk {jerk:g} m/s^3 (comfort)")
+    return BaseTravelLimits(True, BaseTravelStatus.OK, msg, a, jerk, binding, a_f, a_b, names[kf], names[kb],
+                            (float(d[0]), float(d[1])), MappingProxyType(per), MappingProxyType(rest))
+
+
+def _check_q(q_carry) -> np.ndarray:
+    q = np.asarray(q_carry, dtype=float)
+    if q.shape != (6,) or not np.all(np.isfinite(q)):
+        raise InputError("base_travel.q_carry", q.shape if q.shape != (6,) else "non-finite",
+                         "expected the patient's 6 finite coordinates [x_hip, z_hip, phi3, phi1, phi2, phi4]")
+    return q
+
+
+def _unit(direction) -> np.ndarray:
+    d = np.asarray(direction, dtype=float)
+    n = float(np.linalg.norm(d)) if d.shape == (2,) else 0.0
+    if not (math.isfinite(n) and n > 0):
+        raise InputError("base_travel.direction", tuple(np.atleast_1d(d).tolist()), "expected a nonzero patient-plane vector (d_x, d_z)")
+    return d / n
