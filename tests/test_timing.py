@@ -1,8 +1,10 @@
 """toppra retiming of the posture adjustment and its dense verification.
 
-The path is the default scenario's robot plan (8 knots, solved once per module, ~2-3 s). Its
-robot limits bind before any human-side limit; the "fast robot" (every robot limit ×10) lets the
-human-side second-order constraint bind, so both kinds of limit are exercised.
+The path is the default scenario's robot plan (8 knots, solved once per module, ~2-3 s). With the
+shipped robot the head-acceleration bound (1 m/s²) and the robot's limits bind; the "fast robot"
+(every robot kinematic limit ×10) with a loose head bound (``LOOSE_HEAD_M_S2``) lets the contact-load
+rows of the human-side second-order constraint bind, so every kind of limit is exercised (torque-
+and head-limited cases: tests/test_timing_dynamics.py).
 
 Tolerances (written down, with their reasons):
 
@@ -46,6 +48,9 @@ from transfer_planner.timing.baselines import uniform_time_scaling
 from transfer_planner.timing.retime import ConstAccelTrajectory, build_constraints
 
 KINEMATIC = ("position", "velocity", "acceleration", "human")
+ALL = ("position", "velocity", "acceleration", "torque", "human", "head")
+LOOSE_HEAD_M_S2 = 50.0
+"""Head bound that never binds here: the contact rows limit the fast robot instead."""
 
 
 @pytest.fixture(scope="module")
@@ -65,9 +70,14 @@ def fast_robot(planned):
 
 
 @pytest.fixture(scope="module")
-def retimed(planned, fast_robot):
+def loose(planned):
+    return dataclasses.replace(planned[3], head_acceleration_m_s2=LOOSE_HEAD_M_S2)
+
+
+@pytest.fixture(scope="module")
+def retimed(planned, fast_robot, loose):
     problem, _, path, human = planned
-    return {"robot": retime(path, problem.placement.robot, human), "fast": retime(path, fast_robot, human)}
+    return {"robot": retime(path, problem.placement.robot, human), "fast": retime(path, fast_robot, loose)}
 
 
 def test_static_loads_equal_the_planners_and_the_form_is_exact(planned):
@@ -143,28 +153,28 @@ def test_dynamic_loads_satisfy_the_whole_body_newton_euler_balance(planned):
 
 
 @pytest.mark.parametrize("which", ["robot", "fast"])
-def test_retimed_plan_verifies_clean_on_a_denser_grid(planned, fast_robot, retimed, which):
+def test_retimed_plan_verifies_clean_on_a_denser_grid(planned, fast_robot, loose, retimed, which):
     problem, _, path, human = planned
-    robot = problem.placement.robot if which == "robot" else fast_robot
+    robot, human = (problem.placement.robot, human) if which == "robot" else (fast_robot, loose)
     res = retimed[which]
     assert res.success and res.status is RetimeStatus.OK, res.message
     assert np.isfinite(res.duration_s) and res.duration_s > 0
-    report = verify_trajectory(res.trajectory, robot, path.layout, human, dt=5e-4, checks=KINEMATIC)
+    report = verify_trajectory(res.trajectory, robot, path.layout, human, dt=5e-4, checks=ALL)
     assert report.success and report.status is VerifyStatus.OK, report.message
     assert res.trajectory(0.0, 1) == pytest.approx(0.0, abs=1e-12)
     assert res.trajectory(res.duration_s, 1) == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_allclose(res.trajectory(res.duration_s)[0], path.waypoints[-1], atol=1e-9)
 
 
-def test_time_optimal_three_percent_faster_violates(planned, fast_robot, retimed):
+def test_time_optimal_three_percent_faster_violates(planned, fast_robot, loose, retimed):
     problem, _, path, human = planned
-    for which, robot in (("robot", problem.placement.robot), ("fast", fast_robot)):
+    for which, robot, hl in (("robot", problem.placement.robot, human), ("fast", fast_robot, loose)):
         faster = TimeScaled(retimed[which].trajectory, 1.03)
-        report = verify_trajectory(faster, robot, path.layout, human, dt=5e-4, checks=KINEMATIC)
+        report = verify_trajectory(faster, robot, path.layout, hl, dt=5e-4, checks=ALL)
         assert not report.success, (which, report.message)
-    # With the fast robot the human-side constraint is what limits the motion.
-    slower_robot_limits = verify_trajectory(TimeScaled(retimed["fast"].trajectory, 1.03), fast_robot, path.layout, human,
-                                            dt=5e-4, checks=KINEMATIC)
+    # With the fast robot and a loose head bound the contact loads are what limits the motion.
+    slower_robot_limits = verify_trajectory(TimeScaled(retimed["fast"].trajectory, 1.03), fast_robot, path.layout, loose,
+                                            dt=5e-4, checks=ALL)
     assert any(name.startswith("contact/") for name in slower_robot_limits.violated), slower_robot_limits.message
     assert retimed["fast"].duration_s < retimed["robot"].duration_s
 
@@ -185,9 +195,10 @@ def test_over_fast_trajectory_fails_naming_the_limit_and_the_time(planned, retim
     assert value == pytest.approx(worst.value, rel=1e-9) and value > limit * 1.01
 
 
-def test_quasi_static_timing_violates_the_dynamic_loads(planned, fast_robot, retimed):
+def test_quasi_static_timing_violates_the_dynamic_loads(planned, fast_robot, loose, retimed):
     """Limits without the inertial terms: faster, and the dense dynamic check names the contact and the time."""
-    problem, _, path, human = planned
+    problem, _, path, _ = planned
+    human = loose
     qs = retime(path, fast_robot, human, RetimeSettings(dynamic=False))
     assert qs.status is RetimeStatus.OK and qs.duration_s < retimed["fast"].duration_s
     assert not qs.success and qs.check.violated
@@ -232,29 +243,31 @@ def test_failure_is_a_status_naming_the_constraint(planned):
     assert "normal_min" in res.message and np.isnan(res.duration_s)
 
 
-def test_coarse_grid_is_refined_until_the_dense_check_holds(planned):
+def test_coarse_grid_is_refined_until_the_dense_check_holds(planned, loose):
     """Almost no margin on a 5-point grid: the human constraint is exceeded between gridpoints, so the grid doubles."""
-    problem, _, path, human = planned
+    problem, _, path, _ = planned
+    human = loose
     robot = problem.placement.robot
     faster = dataclasses.replace(robot, max_velocity=30 * robot.max_velocity, max_acceleration=30 * robot.max_acceleration)
     res = retime(path, faster, human, RetimeSettings(n_gridpoints=5, limit_margin=1e-4, max_gridpoints=1600))
     assert res.success, res.message
     assert len(res.attempts) > 1 and res.attempts[-1] == res.n_gridpoints
     assert all(b == 2 * a - 1 for a, b in zip(res.attempts, res.attempts[1:]))  # nested grids
-    report = verify_trajectory(res.trajectory, faster, path.layout, human, dt=2e-4, checks=KINEMATIC)
+    report = verify_trajectory(res.trajectory, faster, path.layout, human, dt=2e-4, checks=ALL)
     assert report.success, report.message
     coarse = retime(path, faster, human, RetimeSettings(n_gridpoints=5, limit_margin=1e-4, max_gridpoints=5))
     assert coarse.status is RetimeStatus.DENSE_CHECK_FAILED and not coarse.success
-    assert coarse.check.violated[0].startswith("contact/")
+    # a second-order row (contact loads or joint torques, both with inertia) is exceeded between the gridpoints
+    assert coarse.check.violated[0].startswith("contact/") or coarse.check.violated[0].endswith(("/torque", "/motor_torque"))
 
 
-def test_uniform_time_scaling_is_tight_and_never_faster_than_toppra(planned, fast_robot, retimed):
+def test_uniform_time_scaling_is_tight_and_never_faster_than_toppra(planned, fast_robot, loose, retimed):
     """The baseline (one minimum-jerk law, stretched): exact by linearity in 1/T², so 3 % faster fails;
     toppra's time-optimal timing under the same (derated) limits is never slower."""
     problem, _, path, human = planned
-    for which, robot in (("robot", problem.placement.robot), ("fast", fast_robot)):
-        uni = uniform_time_scaling(path, robot, human)
+    for which, robot, hl in (("robot", problem.placement.robot, human), ("fast", fast_robot, loose)):
+        uni = uniform_time_scaling(path, robot, hl)
         assert uni.success, uni.message
         assert uni.duration_s >= retimed[which].duration_s
-        faster = verify_trajectory(TimeScaled(uni.trajectory, 1.03), robot, path.layout, human, dt=5e-4, checks=KINEMATIC)
+        faster = verify_trajectory(TimeScaled(uni.trajectory, 1.03), robot, path.layout, hl, dt=5e-4, checks=ALL)
         assert not faster.success and uni.binding in faster.violated, (uni.binding, faster.message)

@@ -4,8 +4,10 @@
 ``s = σ(t / T)``, ``σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵`` (rest to rest, zero acceleration at both ends), and
 finds the shortest ``T``. With ``λ = 1 / T²`` every constraint of ``retime`` is linear in ``λ``
 along the law: joint velocities ``p' σ' sqrt(λ)``, joint accelerations ``(p' σ'' + p'' σ'²) λ``
-and the contact loads ``(a σ'' + b σ'²) λ + c`` (``retime.human_load_coefficients``; quasi-static
-closure, exact inertia). So the largest admissible ``λ`` is a minimum over dense samples of ``τ`` —
+the contact loads ``(a σ'' + b σ'²) λ + c`` (``retime.human_load_coefficients``; quasi-static
+closure, exact inertia), the robot torques ``(A σ'' + B σ'²) λ + C`` (``dynamics.torque_coefficients``:
+link dynamics and pad wrenches) and the head acceleration ``(A_h σ'' + B_h σ'²) λ`` (its exact norm:
+no polygon is needed here). So the largest admissible ``λ`` is a minimum over dense samples of ``τ`` —
 exact, no search — taken with the same derating as ``retime`` and re-checked densely with
 ``verify.verify_trajectory``. It is the "(a) uniform time scaling" comparison for toppra's
 time-optimal timing (which can never be slower).
@@ -78,8 +80,13 @@ class UniformResult:
 
 
 def uniform_time_scaling(path: GeometricPath, robot, human: HumanLimits | None = None, *, n_samples: int = 4001,
-                         limit_margin: float = 0.005, dynamic: bool = True) -> UniformResult:
-    """Shortest minimum-jerk uniform timing of ``path`` within the limits of ``retime`` (module docstring)."""
+                         limit_margin: float = 0.005, dynamic: bool = True, torque: bool = True,
+                         head_acceleration: bool = True) -> UniformResult:
+    """Shortest minimum-jerk uniform timing of ``path`` within the limits of ``retime`` (module docstring).
+
+    ``torque`` / ``head_acceleration`` switch those limits as ``RetimeSettings`` does (the head bound
+    only with ``dynamic``); the dense re-check uses the same groups as ``retime``'s.
+    """
     from transfer_planner.timing.verify import verify_trajectory
 
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 3:
@@ -111,6 +118,25 @@ def uniform_time_scaling(path: GeometricPath, robot, human: HumanLimits | None =
                                      HUMAN_ROWS[k].rstrip("+-"), None, None)
             bounds.append(np.where(slope > 0, -rest / slope, np.inf).min(axis=0))
             names += [n.rstrip("+-") for n in HUMAN_ROWS]
+            if head_acceleration and dynamic:
+                from transfer_planner.timing.retime import head_acceleration_coefficients
+
+                A_h, B_h = head_acceleration_coefficients(path, human, s)
+                norm = np.linalg.norm(A_h * dds[:, None] + B_h * ds[:, None] ** 2, axis=1)
+                bounds.append(np.array([np.where(norm > 0, (1 - limit_margin) * human.head_acceleration_m_s2 / norm, np.inf).min()]))
+                names.append("patient/head_acceleration")
+        if torque:
+            from transfer_planner.timing.dynamics import torque_coefficients, torque_rows
+
+            rows, F, g = torque_rows(robot)
+            A, B, C = torque_coefficients(path, robot, human, s, dynamic=dynamic)
+            slope = (A * dds[:, None] + B * ds[:, None] ** 2) @ F.T
+            rest = C @ F.T - (1 - limit_margin) * g
+            if np.any(rest > 0):
+                k = int(np.argmax(rest.max(axis=0)))
+                return UniformResult(False, f"{rows[k]} fails at rest on the path", np.inf, rows[k], None, None)
+            bounds.append(np.where(slope > 0, -rest / slope, np.inf).min(axis=0))
+            names += list(rows)
     lam = np.concatenate(bounds)
     k = int(np.argmin(lam))
     if not np.isfinite(lam[k]) or lam[k] <= 0:
@@ -118,7 +144,9 @@ def uniform_time_scaling(path: GeometricPath, robot, human: HumanLimits | None =
                              else f"{names[k]} admits no motion", np.inf, names[k], None, None)
     T = float(1.0 / np.sqrt(lam[k]))
     traj = UniformTrajectory(path, T)
-    check = verify_trajectory(traj, robot, path.layout, human, dt=min(2e-3, T / (4 * n_samples) * 8),
-                              checks=("position", "velocity", "acceleration", "human"))
+    from transfer_planner.timing.retime import RetimeSettings, dense_checks
+
+    groups = dense_checks(human, RetimeSettings(torque=torque, head_acceleration=head_acceleration))
+    check = verify_trajectory(traj, robot, path.layout, human, dt=min(2e-3, T / (4 * n_samples) * 8), checks=groups)
     return UniformResult(check.success, f"uniform minimum-jerk timing {T:.4f} s, limited by {names[k]}; {check.message}",
                          T, names[k], traj, check)

@@ -11,7 +11,23 @@ fastest ``s(t)`` from rest to rest subject to
   ``w = [N_b, f_b, N_t, f_t] = a(s) s̈ + b(s) ṡ² + c(s)`` with
   ``N_min <= N <= N_limit`` at both contacts (``N_limit``: the force at which the monotone pressure
   model reaches the region's pressure limit, ``planning.pressure_force_limit``) and the friction
-  cones with the safety margin, ``|f| <= (1 - margin) mu N`` (two linear rows each).
+  cones with the safety margin, ``|f| <= (1 - margin) mu N`` (two linear rows each);
+* robot joint torques with the robot's own link dynamics and the patient's pad wrenches
+  (``RobotTorqueConstraint``, ``dynamics.torque_coefficients``: ``tau = A s̈ + B ṡ² + C`` exactly,
+  pinocchio RNEA): ``|tau_j| <= effort_j`` for base, torso and arm joints and the coupled pairs'
+  motor rows ``|tau_1| + |tau_2| <= 2 motor_torque`` (``dynamics.torque_rows``);
+* the head acceleration (``HeadAccelerationConstraint``): the kinematic acceleration of the
+  head-neck segment's centre of mass (gravity excluded; ``HumanLimits.head_acceleration``), a
+  2-vector ``A_h s̈ + B_h ṡ²`` in the patient plane, ``|a_head| <= limits.head_acceleration_m_s2``.
+  The norm bound is made linear by the regular polygon of ``head_polygon_sides`` (16) sides
+  inscribed in the circle: rows ``n_k · a <= a_max cos(pi / M)``. It is conservative: in the worst
+  direction toppra may use only ``cos(pi / 16) = 0.981`` of the bound (the dense check uses the norm).
+  The head COM is the point the mechanics already accelerates (its neck reaction is
+  ``m_head (a_head - g)``) and lies near the vestibular organs; the vertex would add rotation terms
+  of the neck only.
+
+Each is switched by a ``RetimeSettings`` field (``torque``, ``head_acceleration``; default on; the
+torque rows need the robot's placement of the patient when a patient is given).
 
 **Assumption: the closure is quasi-static.** The squeeze ``s`` that closes the statically
 indeterminate system is the closure's (the surrogate's) value at the instantaneous posture,
@@ -152,6 +168,70 @@ class RobotAccelerationConstraint(LinearConstraint):
         F = np.vstack([np.eye(n), -np.eye(n)])
         g = np.concatenate([self.a_max, self.a_max])
         return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, g, None, None, gridpoints, identical=True)
+
+
+class RobotTorqueConstraint(LinearConstraint):
+    """Robot joint and coupled-pair motor torques along the path (module docstring), interpolation discretization.
+
+    ``human`` (``HumanLimits`` with a placement) adds the patient's pad wrenches; ``None``: the robot alone.
+    ``dynamic=False``: static torques only (the quasi-static baseline).
+    """
+
+    def __init__(self, robot, human: HumanLimits | None, layout: PathLayout, *, margin: float = 0.0, dynamic: bool = True) -> None:
+        from transfer_planner.timing.dynamics import robot_dynamics, torque_rows
+
+        super().__init__()
+        if human is not None and human.placement is None:
+            raise InputError("human_limits.placement", None,
+                             "robot torques with the patient on the pads need the placement (or RetimeSettings(torque=False))")
+        robot_dynamics(robot)  # build (and check) the pinocchio twin once, here
+        self.dof, self.robot, self.human, self.dynamic = layout.dof, robot, human, dynamic
+        self.discretization_type, self.identical = DiscretizationType.Interpolation, True
+        self.names, self.F, g = torque_rows(robot)
+        self.g = (1.0 - margin) * g
+        self._format_string = f"    robot joint torques ({len(self.names)} rows, link dynamics + pad wrenches)\n"
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        from transfer_planner.timing.dynamics import torque_coefficients
+
+        a, b, c = torque_coefficients(path, self.robot, self.human, gridpoints, dynamic=self.dynamic)
+        return canlinear_colloc_to_interpolate(a, b, c, self.F, self.g, None, None, gridpoints, identical=True)
+
+
+def head_polygon(limit: float, sides: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """``F`` (M, 2), ``g`` (M,): the regular ``M``-gon inscribed in ``|a| <= limit`` as rows ``F a <= g``.
+
+    Every point of the polygon lies in the disc (conservative); the disc's points along an edge
+    normal are cut to ``cos(pi / M)`` of the radius.
+    """
+    theta = 2.0 * np.pi * np.arange(sides) / sides
+    return np.column_stack([np.cos(theta), np.sin(theta)]), np.full(sides, limit * np.cos(np.pi / sides))
+
+
+def head_acceleration_coefficients(path, human: HumanLimits, gridpoints) -> tuple[np.ndarray, np.ndarray]:
+    """``a_head = A s̈ + B ṡ²`` (each (n, 2), m/s² per unit) of the head COM at path parameters ``gridpoints``."""
+    lay = path.layout
+    grid = np.atleast_1d(np.asarray(gridpoints, dtype=float))
+    q, dq, ddq = (np.atleast_2d(path(grid, k))[:, lay.human] for k in (0, 1, 2))
+    zeros = np.zeros_like(q)
+    return human.head_acceleration(q, zeros, dq), human.head_acceleration(q, dq, ddq)
+
+
+class HeadAccelerationConstraint(LinearConstraint):
+    """``|a_head| <= limit`` by the inscribed polygon (module docstring), interpolation discretization."""
+
+    def __init__(self, human: HumanLimits, layout: PathLayout, *, margin: float = 0.0, sides: int = 16) -> None:
+        super().__init__()
+        if not layout.with_human:
+            raise InputError("path.layout", "no patient coordinates", "the head constraint needs a path with the patient's q")
+        self.dof, self.human = layout.dof, human
+        self.discretization_type, self.identical = DiscretizationType.Interpolation, True
+        self.F, self.g = head_polygon((1.0 - margin) * human.head_acceleration_m_s2, sides)
+        self._format_string = f"    head acceleration <= {human.head_acceleration_m_s2:g} m/s^2 ({sides}-gon)\n"
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        a, b = head_acceleration_coefficients(path, self.human, gridpoints)
+        return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), self.F, self.g, None, None, gridpoints, identical=True)
 
 
 def human_load_coefficients(path, human: HumanLimits, gridpoints, *, dynamic: bool = True):
@@ -330,6 +410,12 @@ class RetimeSettings:
         the dense check is then not used for refinement, the report still shows the dynamic loads).
     check_dt : float
         Largest time step of the dense re-check, s (also at most a quarter of the mean gridpoint step).
+    torque : bool
+        Robot joint / motor torque constraint with link dynamics and the pad wrenches (``RobotTorqueConstraint``).
+    head_acceleration : bool
+        Head-acceleration constraint (with a patient; dropped when ``dynamic=False``: it is purely inertial).
+    head_polygon_sides : int
+        Sides of the polygon inscribed in the head-acceleration disc, >= 4 (16: 0.981 of the bound).
     """
 
     n_gridpoints: int = 200
@@ -339,12 +425,17 @@ class RetimeSettings:
     acceleration_scale: float = 1.0
     dynamic: bool = True
     check_dt: float = 2e-3
+    torque: bool = True
+    head_acceleration: bool = True
+    head_polygon_sides: int = 16
 
     def __post_init__(self) -> None:
         if isinstance(self.n_gridpoints, bool) or not isinstance(self.n_gridpoints, int) or self.n_gridpoints < 3:
             raise InputError("timing.n_gridpoints", self.n_gridpoints, "must be an integer >= 3")
         if not isinstance(self.max_gridpoints, int) or self.max_gridpoints < self.n_gridpoints:
             raise InputError("timing.max_gridpoints", self.max_gridpoints, f"must be an integer >= n_gridpoints ({self.n_gridpoints})")
+        if isinstance(self.head_polygon_sides, bool) or not isinstance(self.head_polygon_sides, int) or self.head_polygon_sides < 4:
+            raise InputError("timing.head_polygon_sides", self.head_polygon_sides, "must be an integer >= 4")
         for name, lo, hi in (("limit_margin", 0.0, 0.5), ("velocity_scale", 1e-3, 1.0), ("acceleration_scale", 1e-3, 1.0),
                              ("check_dt", 1e-5, 1.0)):
             v = getattr(self, name)
@@ -399,7 +490,23 @@ def build_constraints(path: GeometricPath, robot, human: HumanLimits | None, set
             RobotAccelerationConstraint(lay, robot.max_acceleration * settings.acceleration_scale * (1 - m))]
     if human is not None:
         cons.append(HumanLoadConstraint(human, lay, margin=m, dynamic=settings.dynamic))
+        if settings.head_acceleration and settings.dynamic:
+            cons.append(HeadAccelerationConstraint(human, lay, margin=m, sides=settings.head_polygon_sides))
+    if settings.torque:
+        cons.append(RobotTorqueConstraint(robot, human, lay, margin=m, dynamic=settings.dynamic))
     return cons
+
+
+def dense_checks(human: HumanLimits | None, settings: RetimeSettings) -> tuple[str, ...]:
+    """``verify`` check groups of ``retime``'s dense re-check (always with the dynamic loads)."""
+    out = ["position", "velocity", "acceleration"]
+    if settings.torque:
+        out.append("torque")
+    if human is not None:
+        out.append("human")
+        if settings.head_acceleration:
+            out.append("head")
+    return tuple(out)
 
 
 def solve_toppra(path: GeometricPath, constraints: list, gridpoints) -> tuple[RetimeStatus, np.ndarray | None]:
@@ -413,17 +520,28 @@ def solve_toppra(path: GeometricPath, constraints: list, gridpoints) -> tuple[Re
     return status, (np.asarray(sd, float) if status is RetimeStatus.OK else None)
 
 
-def static_violations(path: GeometricPath, human: HumanLimits, n: int = 400) -> tuple[str, ...]:
-    """Human rows (``HUMAN_ROWS``) violated at rest somewhere on ``path`` (with the limit at ``s``)."""
+def static_violations(path: GeometricPath, human: HumanLimits | None, n: int = 400, robot=None) -> tuple[str, ...]:
+    """Human rows (``HUMAN_ROWS``) and, with ``robot``, torque rows violated at rest somewhere on ``path``."""
     s = np.linspace(0.0, 1.0, n)
-    _, _, c = human_load_coefficients(path, human, s, dynamic=False)
-    F, g = human_load_rows(human)
-    r = c @ F.T - g
     out = []
-    for k, name in enumerate(HUMAN_ROWS):
-        if np.any(r[:, k] > 0):
-            i = int(np.argmax(r[:, k]))
-            out.append(f"{name.rstrip('+-')} at rest (s={s[i]:.3f}, by {r[i, k]:.3g} N)")
+    if human is not None:
+        _, _, c = human_load_coefficients(path, human, s, dynamic=False)
+        F, g = human_load_rows(human)
+        r = c @ F.T - g
+        for k, name in enumerate(HUMAN_ROWS):
+            if np.any(r[:, k] > 0):
+                i = int(np.argmax(r[:, k]))
+                out.append(f"{name.rstrip('+-')} at rest (s={s[i]:.3f}, by {r[i, k]:.3g} N)")
+    if robot is not None and (human is None or human.placement is not None):
+        from transfer_planner.timing.dynamics import torque_coefficients, torque_rows
+
+        names, F, g = torque_rows(robot)
+        _, _, c = torque_coefficients(path, robot, human, s, dynamic=False)
+        r = c @ F.T - g
+        for k, name in enumerate(names):
+            if np.any(r[:, k] > 0):
+                i = int(np.argmax(r[:, k]))
+                out.append(f"{name} at rest (s={s[i]:.3f}, by {r[i, k]:.3g} N*m)")
     return tuple(dict.fromkeys(out))
 
 
@@ -453,13 +571,13 @@ def retime(path: GeometricPath, robot, human: HumanLimits | None = None, setting
         status, sd = solve_toppra(path, constraints, grid)
         elapsed += time.perf_counter() - t0
         if status is not RetimeStatus.OK:
-            why = static_violations(path, human) if human is not None else ()
+            why = static_violations(path, human, robot=robot if settings.torque else None)
             detail = f": {'; '.join(why)}" if why else ""
             return RetimeResult(False, status, f"toppra {status.value} with {n} gridpoints{detail}", None, float("nan"), n,
                                 tuple(attempts), None, why, elapsed)
         traj = ConstAccelTrajectory.from_speeds(path, grid, sd)
         dt = min(settings.check_dt, traj.duration / (4.0 * (n - 1)))
-        check = verify_trajectory(traj, robot, path.layout, human, dt=dt, checks=("position", "velocity", "acceleration", "human"))
+        check = verify_trajectory(traj, robot, path.layout, human, dt=dt, checks=dense_checks(human, settings))
         dense_ok = check.success or not settings.dynamic and not _robot_violated(check)
         if dense_ok or 2 * n - 1 > settings.max_gridpoints:
             status = RetimeStatus.OK if dense_ok else RetimeStatus.DENSE_CHECK_FAILED
@@ -475,5 +593,7 @@ def retime(path: GeometricPath, robot, human: HumanLimits | None = None, setting
 
 
 def _robot_violated(check) -> bool:
-    return any(name.startswith("robot/") for name in check.violated)
+    """A robot kinematic limit (position, velocity, acceleration) fails: not what the quasi-static baseline ignores."""
+    return any(name.startswith("robot/") and name.rsplit("/", 1)[1] in ("position", "velocity", "acceleration")
+               for name in check.violated)
 

@@ -10,7 +10,18 @@ exact for the piecewise-linear accelerations of jerk-limited profiles) and re-ch
   numpy mechanics at the sampled ``q, qd, qdd`` (``HumanLimits.loads``: quasi-static closure,
   exact inertia) — ``contact/<region>/normal_min`` (N >= N_min), ``contact/<region>/pressure``
   (peak pressure of the pressure model itself, Pa, against the limit — not the force surrogate
-  toppra used) and ``contact/<region>/friction`` (|f| <= (1 - margin) mu N).
+  toppra used) and ``contact/<region>/friction`` (|f| <= (1 - margin) mu N);
+* ``torque``: the robot's joint efforts by pinocchio RNEA at the sampled ``q, qd, qdd`` with the
+  patient's pad wrenches at the same instant as external forces (``dynamics.inverse_dynamics``,
+  ``dynamics.pad_wrenches_from_loads``; robot alone without a patient):
+  ``robot/<group>/<joint>/torque`` (``|tau_j|`` against the URDF effort, every joint) and
+  ``robot/<side>/<pair>/motor_torque`` (``(|tau_1| + |tau_2|) / 2``, the more loaded motor of a
+  2R coupled pair, against its motor torque);
+* ``head``: ``patient/head_acceleration``, the norm of the head-neck COM's kinematic acceleration
+  (``HumanLimits.head_acceleration``, gravity excluded) against ``head_acceleration_m_s2``.
+
+For verification against the surrogate's teacher rather than the surrogate, pass
+``limits.verification_limits(problem, ...)`` (the reference closure) as ``human``.
 
 Each check reports its worst sample (value, limit, margin, time). A check fails when its margin is
 below ``-rel_tol`` times its limit's magnitude (at least 1 unit).
@@ -29,7 +40,7 @@ from transfer_planner.errors import InputError
 from transfer_planner.timing.limits import REGIONS, HumanLimits, PathLayout
 from transfer_planner.timing.trajectory import SampledTrajectory, TimeParameterized, sample
 
-CHECKS = ("position", "velocity", "acceleration", "jerk", "human")
+CHECKS = ("position", "velocity", "acceleration", "jerk", "torque", "human", "head")
 """Groups of checks ``verify_trajectory`` can run."""
 
 
@@ -173,11 +184,20 @@ def verify_samples(S: SampledTrajectory, robot, layout: PathLayout, human: Human
         finite = np.isfinite(robot.max_jerk)
         _worst_columns([s for s, f in zip(stems, finite) if f], "jerk", jerk[:, finite], robot.max_jerk[finite],
                        robot.max_jerk[finite] - jerk[:, finite], [u for u, f in zip(units, finite) if f], "/s^3", t[:-1], rel_tol, out)
-    if "human" in checks and human is not None:
-        if not layout.with_human:
-            raise InputError("layout.with_human", False, "human checks need the patient's coordinates in the trajectory")
+    if human is not None and any(c in checks for c in ("human", "head", "torque")) and not layout.with_human:
+        raise InputError("layout.with_human", False, "human checks need the patient's coordinates in the trajectory")
+    L = None
+    if human is not None and ("human" in checks or "torque" in checks and human.placement is not None):
         hb = layout.human
         L = human.loads(S.position[:, hb], S.velocity[:, hb], S.acceleration[:, hb])
+    if "torque" in checks:
+        _torque_checks(robot, layout, human, S, L, t, rel_tol, out)
+    if "head" in checks and human is not None:
+        hb = layout.human
+        a = np.linalg.norm(human.head_acceleration(S.position[:, hb], S.velocity[:, hb], S.acceleration[:, hb]), axis=-1)
+        lim = human.head_acceleration_m_s2
+        _worst("patient/head_acceleration", a, lim, lim - a, "m/s^2", t, rel_tol, out)
+    if "human" in checks and human is not None:
         eta = human.friction_bound
         for region in REGIONS:
             N, f = L.normal(region), L.friction(region)
@@ -197,3 +217,24 @@ def verify_samples(S: SampledTrajectory, robot, layout: PathLayout, human: Human
         message = "nothing checked"
     return VerificationReport(success=not violated, status=VerifyStatus.VIOLATED if violated else VerifyStatus.OK, message=message,
                               checks=MappingProxyType(out), violated=tuple(c.name for c in violated), n_samples=int(t.size), dt_s=float(dt))
+
+
+def _torque_checks(robot, layout: PathLayout, human: HumanLimits | None, S: SampledTrajectory, loads, t, rel_tol, out) -> None:
+    """``robot/<group>/<joint>/torque`` and ``robot/<side>/<pair>/motor_torque`` by RNEA with the pad wrenches."""
+    from transfer_planner.timing.dynamics import inverse_dynamics, pad_wrenches_from_loads
+
+    if human is not None and human.placement is None:
+        raise InputError("human_limits.placement", None, "the torque check with a patient needs where the patient lies (RobotPlacement)")
+    rb = layout.robot
+    wrenches = pad_wrenches_from_loads(human, S.position[:, layout.human], loads) if human is not None else ()
+    tau = inverse_dynamics(robot, S.position[:, rb], S.velocity[:, rb], S.acceleration[:, rb], wrenches)
+    stems = [f"robot/{robot.joint_label(j)}" for j in robot.joint_names]
+    units = ["N" if kind == "prismatic" else "N*m" for kind in robot.joint_types]
+    eff = robot.max_effort
+    _worst_columns(stems, "torque", np.abs(tau), eff, eff - np.abs(tau), units, "", t, rel_tol, out)
+    for pair in robot.coupled_pairs:
+        j1, j2 = (robot.joint_index(n) for n in pair.joints)
+        group = robot.group_of(pair.joints[0])
+        motor = 0.5 * (np.abs(tau[:, j1]) + np.abs(tau[:, j2]))
+        lim = pair.motor_torque_Nm
+        _worst(f"robot/{group}/{robot.short_name(pair.name, group)}/motor_torque", motor, lim, lim - motor, "N*m", t, rel_tol, out)
