@@ -85,7 +85,7 @@ def uniform_time_scaling(path: GeometricPath, robot, human: HumanLimits | None =
     """Shortest minimum-jerk uniform timing of ``path`` within the limits of ``retime`` (module docstring).
 
     ``torque`` / ``head_acceleration`` switch those limits as ``RetimeSettings`` does (the head bound
-    only with ``dynamic``); the dense re-check uses the same groups as ``retime``'s.
+    only with ``dynamic``); the dense re-check is ``retime``'s (every limit, dynamic loads).
     """
     from transfer_planner.timing.verify import verify_trajectory
 
@@ -144,9 +144,8 @@ def uniform_time_scaling(path: GeometricPath, robot, human: HumanLimits | None =
                              else f"{names[k]} admits no motion", np.inf, names[k], None, None)
     T = float(1.0 / np.sqrt(lam[k]))
     traj = UniformTrajectory(path, T)
-    from transfer_planner.timing.retime import RetimeSettings, dense_checks
+    from transfer_planner.timing.retime import dense_checks
 
-    groups = dense_checks(human, RetimeSettings(torque=torque, head_acceleration=head_acceleration))
-    check = verify_trajectory(traj, robot, path.layout, human, dt=min(2e-3, T / (4 * n_samples) * 8), checks=groups)
+    check = verify_trajectory(traj, robot, path.layout, human, dt=min(2e-3, T / (4 * n_samples) * 8), checks=dense_checks(human))
     return UniformResult(check.success, f"uniform minimum-jerk timing {T:.4f} s, limited by {names[k]}; {check.message}",
                          T, names[k], traj, check)

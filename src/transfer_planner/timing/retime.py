@@ -450,9 +450,10 @@ class RetimeResult:
     Attributes
     ----------
     success : bool
-        toppra succeeded and the dense re-check (always with the dynamic loads) holds. With
-        ``dynamic=False`` the status is ``OK`` when the robot limits hold, and ``success`` tells
-        whether the quasi-static timing happens to respect the dynamic human-side limits.
+        toppra succeeded and the dense re-check of every limit (``dense_checks``: always with the
+        dynamic loads, torques and head acceleration) holds. The status is ``OK`` when the limits
+        toppra was given hold (``imposed``): with ``dynamic=False`` (or ``torque`` /
+        ``head_acceleration`` off) ``success`` tells whether that timing happens to respect the rest.
     status : RetimeStatus
     message : str
     trajectory : ConstAccelTrajectory or None
@@ -497,16 +498,32 @@ def build_constraints(path: GeometricPath, robot, human: HumanLimits | None, set
     return cons
 
 
-def dense_checks(human: HumanLimits | None, settings: RetimeSettings) -> tuple[str, ...]:
-    """``verify`` check groups of ``retime``'s dense re-check (always with the dynamic loads)."""
+def dense_checks(human: HumanLimits | None) -> tuple[str, ...]:
+    """``verify`` check groups of ``retime``'s dense re-check: every limit that applies, always with the
+    dynamic loads, whichever constraints toppra was given (torque needs the placement with a patient)."""
     out = ["position", "velocity", "acceleration"]
-    if settings.torque:
+    if human is None or human.placement is not None:
         out.append("torque")
     if human is not None:
-        out.append("human")
-        if settings.head_acceleration:
-            out.append("head")
+        out += ["human", "head"]
     return tuple(out)
+
+
+def imposed(name: str, settings: RetimeSettings) -> bool:
+    """Whether the limit ``name`` of the dense check was one of toppra's constraints under ``settings``
+    (its violation between gridpoints is refined away; the others are only reported)."""
+    kind = name.rsplit("/", 1)[-1]
+    if name.startswith("robot/") and kind in ("position", "velocity", "acceleration"):
+        return True
+    if not settings.dynamic:
+        return False
+    if name.startswith("contact/"):
+        return True
+    if kind in ("torque", "motor_torque"):
+        return settings.torque
+    if name == "patient/head_acceleration":
+        return settings.head_acceleration
+    return True
 
 
 def solve_toppra(path: GeometricPath, constraints: list, gridpoints) -> tuple[RetimeStatus, np.ndarray | None]:
@@ -577,23 +594,20 @@ def retime(path: GeometricPath, robot, human: HumanLimits | None = None, setting
                                 tuple(attempts), None, why, elapsed)
         traj = ConstAccelTrajectory.from_speeds(path, grid, sd)
         dt = min(settings.check_dt, traj.duration / (4.0 * (n - 1)))
-        check = verify_trajectory(traj, robot, path.layout, human, dt=dt, checks=dense_checks(human, settings))
-        dense_ok = check.success or not settings.dynamic and not _robot_violated(check)
+        check = verify_trajectory(traj, robot, path.layout, human, dt=dt, checks=dense_checks(human))
+        dense_ok = not any(imposed(name, settings) for name in check.violated)
         if dense_ok or 2 * n - 1 > settings.max_gridpoints:
             status = RetimeStatus.OK if dense_ok else RetimeStatus.DENSE_CHECK_FAILED
             if not dense_ok:
                 msg = f"dense re-check failed with {n} gridpoints: {check.message}"
             elif check.success:
                 msg = f"retimed in {traj.duration:.3f} s with {n} gridpoints"
-            else:  # quasi-static limits: timed, but the dynamic loads violate the human side
-                msg = f"retimed (quasi-static limits) in {traj.duration:.3f} s with {n} gridpoints; dynamic loads: {check.message}"
+            else:  # timed within the imposed limits; limits left out (quasi-static, torque/head off) are violated
+                what = "quasi-static limits" if not settings.dynamic else "limits without " + " and ".join(
+                    n for n, on in (("torque", settings.torque), ("head acceleration", settings.head_acceleration)) if not on)
+                msg = f"retimed ({what}) in {traj.duration:.3f} s with {n} gridpoints; dense check: {check.message}"
             return RetimeResult(status is RetimeStatus.OK and check.success, status, msg, traj,
                                 traj.duration, n, tuple(attempts), check, (), elapsed)
         n = 2 * n - 1  # keeps the old gridpoints
 
-
-def _robot_violated(check) -> bool:
-    """A robot kinematic limit (position, velocity, acceleration) fails: not what the quasi-static baseline ignores."""
-    return any(name.startswith("robot/") and name.rsplit("/", 1)[1] in ("position", "velocity", "acceleration")
-               for name in check.violated)
 
