@@ -58,11 +58,28 @@ def planned():
     return problem, opt, plan_path(opt), HumanLimits.from_problem(problem, opt.d_back_m, opt.d_thigh_m)
 
 
-def _row_slack(human, q, qd, qdd, name):
-    """Slack of a named human-side limit, recomputed from the loads (N) or the head acceleration (m/s²)."""
+def _row_slack(human, q, qd, qdd, name, robot=None, q_robot=None):
+    """Slack of a named limit, recomputed: from the loads (N), the head acceleration (m/s²), or the robot's
+    RNEA with the pad wrenches and its base joint acceleration (the base's y joint carries world y = head_side x)."""
     if name == "patient/head_acceleration":
         return human.head_acceleration_m_s2 - np.linalg.norm(human.head_acceleration(q, qd, qdd), axis=-1)
     L = human.loads(q, qd, qdd)
+    if name.startswith("robot/"):
+        n = len(q)
+        qdd_r = np.zeros((n, robot.n_dof))
+        qdd_r[:, robot.joint_index("base_y")] = human.placement.head_side * qdd[:, 0]
+        if name == "robot/base/y/acceleration":
+            return robot.max_acceleration[robot.joint_index("base_y")] - np.abs(qdd_r[:, robot.joint_index("base_y")])
+        qr = np.repeat(np.asarray(q_robot, float)[None], n, 0)
+        tau = inverse_dynamics(robot, qr, 0 * qr, qdd_r, pad_wrenches_from_loads(human, q, L))
+        kind = name.rsplit("/", 1)[1]
+        if kind == "torque":
+            j = [f"robot/{robot.joint_label(x)}/torque" for x in robot.joint_names].index(name)
+            return robot.max_effort[j] - np.abs(tau[:, j])
+        pair = next(p for p in robot.coupled_pairs if name == f"robot/{robot.group_of(p.joints[0])}/"
+                    f"{robot.short_name(p.name, robot.group_of(p.joints[0]))}/motor_torque")
+        j1, j2 = (robot.joint_index(x) for x in pair.joints)
+        return 2 * pair.motor_torque_Nm - np.abs(tau[:, j1]) - np.abs(tau[:, j2])
     _, region, kind = name.split("/")
     N, f = L.normal(region), L.friction(region)
     if kind == "normal_min":
@@ -72,26 +89,37 @@ def _row_slack(human, q, qd, qdd, name):
     return human.friction_bound * N - np.abs(f)
 
 
-@pytest.mark.parametrize("head_limit", [None, 20.0])
-def test_base_travel_bound_is_exactly_active_and_one_percent_more_violates(planned, head_limit):
-    """Default head bound (1 m/s²) binds a pure translation; with a loose one a contact row binds."""
-    _, _, path, human = planned
+@pytest.mark.parametrize("head_limit, with_robot", [(None, False), (20.0, False), (None, True), (20.0, True)])
+def test_base_travel_bound_is_exactly_active_and_one_percent_more_violates(planned, head_limit, with_robot):
+    """Default head bound (1 m/s²) binds a pure translation; with a loose one a contact row binds; with the robot
+    its base acceleration limit (0.5 m/s²) binds, and with a 10x faster base the friction forward and the base
+    drive's force (800 N for robot + patient) backward."""
+    problem, _, path, human = planned
     if head_limit is not None:
         human = dataclasses.replace(human, head_acceleration_m_s2=head_limit)
+    robot = problem.placement.robot
+    if head_limit is not None:
+        robot = dataclasses.replace(robot, max_acceleration=10 * robot.max_acceleration)
+    q_robot = path.waypoints[-1, path.layout.robot]
+    extra = {"robot": robot, "q_robot": q_robot} if with_robot else {}
     q_carry = path.waypoints[-1, path.layout.human]
-    res = base_travel_limits(human, q_carry, (1.0, 0.0))
+    res = base_travel_limits(human, q_carry, (1.0, 0.0), **extra)
     assert res.success and res.status is BaseTravelStatus.OK, res.message
     assert res.max_acceleration_m_s2 == min(res.forward_m_s2, res.backward_m_s2) > 0
-    assert (res.binding == "patient/head_acceleration") == (head_limit is None)
+    expected = {(None, False): "patient/head_acceleration", (20.0, False): "contact/back/friction",
+                (None, True): "robot/base/y/acceleration", (20.0, True): "contact/back/friction"}[head_limit, with_robot]
+    assert res.binding == expected, res.message
+    if head_limit is not None and with_robot:
+        assert res.binding_backward == "robot/base/y/torque"
     for a, name in ((res.forward_m_s2, res.binding_forward), (-res.backward_m_s2, res.binding_backward)):
         q, qd, qdd = travel_state(q_carry, res.direction, [0.0, a, 1.01 * a])
-        rest, at, beyond = _row_slack(human, q, qd, qdd, name)
+        rest, at, beyond = _row_slack(human, q, qd, qdd, name, robot, q_robot)
         scale = max(abs(rest), 1.0)
         assert abs(at) <= 1e-9 * scale, (name, at)
         assert beyond < -0.005 * rest, (name, beyond)
         # every other row holds at the bound
         for other in res.per_constraint:
-            assert _row_slack(human, q[1:2], qd[1:2], qdd[1:2], other)[0] >= -1e-9 * scale, other
+            assert _row_slack(human, q[1:2], qd[1:2], qdd[1:2], other, robot, q_robot)[0] >= -1e-9 * scale, other
     # pure translation: the head accelerates exactly as the base
     q, qd, qdd = travel_state(q_carry, (0.6, 0.8), [1.7])
     np.testing.assert_allclose(human.head_acceleration(q, qd, qdd)[0], [1.7 * 0.6, 1.7 * 0.8], rtol=0, atol=1e-12)

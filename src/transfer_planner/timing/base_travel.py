@@ -20,6 +20,10 @@ margin, ``|f| <= (1 - margin) mu N``), so each row bounds ``a`` on each side in 
 scenario's head-acceleration limit. The largest admissible acceleration of each sign is the
 smallest of these bounds — exact, no search — and the row that gives it is reported by name.
 
+With the robot (``robot``, ``q_robot``) its joint and coupled-pair motor torques join the rows —
+pinocchio RNEA of the robot accelerating with the patient on its pads (``dynamics``), exactly
+affine in ``a`` — and the base joints' own acceleration and jerk limits.
+
 Only in-plane travel is modelled: the sagittal mechanics has no out-of-plane loads, so a base
 acceleration perpendicular to the patient plane (robot ``x``) is not assessed here.
 
@@ -74,7 +78,8 @@ class BaseTravelLimits:
         Jerk bound, m/s³ (``COMFORT_JERK_M_S3`` unless given; see the module docstring).
     binding : str
         Constraint that fixes ``max_acceleration_m_s2`` (``contact/<region>/<row>``,
-        ``patient/head_acceleration`` or ``robot/...``).
+        ``patient/head_acceleration``, ``robot/<group>/<joint>/torque|acceleration`` or
+        ``robot/<side>/<pair>/motor_torque``).
     forward_m_s2, backward_m_s2 : float
         Largest acceleration along ``+direction`` and along ``-direction`` (magnitudes), m/s².
     binding_forward, binding_backward : str
@@ -111,6 +116,74 @@ def travel_state(q_carry, direction, acceleration_m_s2) -> tuple[np.ndarray, np.
     return np.repeat(q[None], a.size, 0), np.zeros((a.size, 6)), qdd
 
 
+def affine_loads(human: HumanLimits, q_carry, direction) -> tuple[np.ndarray, np.ndarray]:
+    """``w_0`` (static, quasi-static squeeze) and ``w_1`` (per m/s² of base acceleration along ``direction``)
+    of ``w = [N_b, f_b, N_t, f_t]``, N and N/(m/s²)."""
+    q = _check_q(q_carry)[None]
+    d = _unit(direction)
+    zeros = np.zeros_like(q)
+    s = human.squeeze_N(q)
+    static = load_family(human.human, q, zeros, zeros, human.d_back_m, human.d_thigh_m).at(s)
+    qdd = np.zeros_like(q)
+    qdd[0, :2] = d
+    off = load_family(human.human, q, zeros, qdd, human.d_back_m, human.d_thigh_m, g=0.0).offset
+    return (np.array([float(np.asarray(getattr(static, n))[0]) for n in LOAD_ROWS]),
+            np.array([float(np.asarray(getattr(off, n))[0]) for n in LOAD_ROWS]))
+
+
+def robot_travel_rows(human: HumanLimits, robot, q_robot, q_carry, direction, *, limit_margin: float = 0.0):
+    """Named rows ``slope a <= slack`` of the robot under the base acceleration: joint and motor torques
+    (RNEA with the link dynamics and the patient's pad wrenches, exactly affine in ``a``) and the base
+    joints' acceleration limits. Also the jerk bound of the base joints per unit travel jerk.
+
+    Returns ``names, slope, slack, jerk_limit`` (``jerk_limit``: the largest travel jerk the base joints
+    allow, m/s³). The base accelerates along world ``(0, head_side d_x, d_z)`` (the patient-plane
+    direction mapped by the placement); the base joints' accelerations follow from the base frame's
+    Jacobian, and a direction they cannot produce (vertical) is an ``InputError``.
+    """
+    from types import SimpleNamespace
+
+    from transfer_planner.robot.kinematics import frame_jacobian
+    from transfer_planner.timing.dynamics import inverse_dynamics, pad_wrenches_from_loads, torque_rows
+
+    if human.placement is None:
+        raise InputError("human_limits.placement", None, "the robot's rows need where the patient lies (RobotPlacement)")
+    q_r = robot.check_q(q_robot, "base_travel.q_robot")
+    if q_r.ndim != 1:
+        raise InputError("base_travel.q_robot", q_r.shape, f"expected one configuration of shape ({robot.n_dof},)")
+    d = _unit(direction)
+    hs = human.placement.head_side
+    a_world = np.array([0.0, hs * d[0], d[1]])
+    base = robot.group_indices("base")
+    J = frame_jacobian(robot, q_r, robot.base_frame)[:3][:, base]
+    qdd_base = np.linalg.lstsq(J, a_world, rcond=None)[0]
+    if np.linalg.norm(J @ qdd_base - a_world) > 1e-9:
+        raise InputError("base_travel.direction", tuple(d.tolist()), "the base translates horizontally only: use d_z = 0")
+    qdd = np.zeros(robot.n_dof)
+    qdd[base] = qdd_base
+    w0, w1 = affine_loads(human, q_carry, d)
+    qh = _check_q(q_carry)[None]
+
+    def wrenches(w):
+        return pad_wrenches_from_loads(human, qh, SimpleNamespace(**{n: np.array([w[k]]) for k, n in enumerate(LOAD_ROWS)}))
+
+    zero = np.zeros(robot.n_dof)
+    tau0 = inverse_dynamics(robot, q_r, zero, zero, wrenches(w0))[0]
+    tau1 = inverse_dynamics(robot, q_r, zero, qdd, wrenches(w0 + w1))[0] - tau0  # exact: tau is affine in a
+    names, F, g = torque_rows(robot)
+    names, slope, slack = list(names), list(F @ tau1), list((1.0 - limit_margin) * g - F @ tau0)
+    jerk = np.inf
+    for j in base:
+        if abs(qdd[j]) > 1e-12:
+            label = f"robot/{robot.joint_label(robot.joint_names[j])}/acceleration"
+            names += [label, label]
+            slope += [abs(qdd[j]), -abs(qdd[j])]
+            lim = (1.0 - limit_margin) * float(robot.max_acceleration[j])
+            slack += [lim, lim]
+            jerk = min(jerk, float(robot.max_jerk[j]) / abs(qdd[j]))
+    return tuple(names), np.array(slope), np.array(slack), jerk
+
+
 def base_travel_rows(human: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit_margin: float = 0.0):
     """Named rows ``slope a <= slack`` of the human-side limits under a base acceleration ``a``.
 
@@ -126,13 +199,9 @@ def base_travel_rows(human: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit
     q = _check_q(q_carry)[None]
     d = _unit(direction)
     zeros = np.zeros_like(q)
-    s = human.squeeze_N(q)
-    w0 = np.array([float(np.asarray(getattr(load_family(human.human, q, zeros, zeros, human.d_back_m, human.d_thigh_m).at(s), n))[0])
-                   for n in LOAD_ROWS])
+    w0, w1 = affine_loads(human, q_carry, d)
     qdd = np.zeros_like(q)
     qdd[0, :2] = d
-    off = load_family(human.human, q, zeros, qdd, human.d_back_m, human.d_thigh_m, g=0.0).offset
-    w1 = np.array([float(np.asarray(getattr(off, n))[0]) for n in LOAD_ROWS])
     F, g = human_load_rows(human, limit_margin)
     h1 = float(np.linalg.norm(human.head_acceleration(q, zeros, qdd)[0]))
     head_limit = (1.0 - limit_margin) * human.head_acceleration_m_s2
@@ -143,7 +212,7 @@ def base_travel_rows(human: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit
 
 
 def base_travel_limits(human_limits: HumanLimits, q_carry, direction=(1.0, 0.0), *, limit_margin: float = 0.0,
-                       jerk_m_s3: float = COMFORT_JERK_M_S3) -> BaseTravelLimits:
+                       jerk_m_s3: float = COMFORT_JERK_M_S3, robot=None, q_robot=None) -> BaseTravelLimits:
     """The largest base acceleration (both signs along ``direction``) keeping every human-side limit (module docstring).
 
     Parameters
@@ -158,6 +227,10 @@ def base_travel_limits(human_limits: HumanLimits, q_carry, direction=(1.0, 0.0),
         Every limit derated by this fraction (``retime.human_load_rows``), in ``[0, 0.5]``.
     jerk_m_s3 : float
         Jerk bound to report, m/s³ (default the comfort figure ``COMFORT_JERK_M_S3``).
+    robot, q_robot : RobotModel and array_like (n_dof,), optional
+        With the robot's carry configuration: its joint / motor torques (link dynamics + pad
+        wrenches) and the base joints' acceleration and jerk limits join the rows
+        (``robot_travel_rows``); the jerk bound is then the smaller of ``jerk_m_s3`` and the base's.
     """
     if not (isinstance(limit_margin, (int, float)) and 0.0 <= limit_margin <= 0.5):
         raise InputError("base_travel.limit_margin", limit_margin, "must be in [0, 0.5]")
@@ -165,7 +238,14 @@ def base_travel_limits(human_limits: HumanLimits, q_carry, direction=(1.0, 0.0),
         raise InputError("base_travel.jerk_m_s3", jerk_m_s3, "must be a finite number > 0 (m/s^3)")
     d = _unit(direction)
     names, slope, slack = base_travel_rows(human_limits, q_carry, d, limit_margin=limit_margin)
-    return _solve_rows(names, slope, slack, d, float(jerk_m_s3))
+    jerk = float(jerk_m_s3)
+    if (robot is None) != (q_robot is None):
+        raise InputError("base_travel.robot", "robot" if q_robot is None else "q_robot", "give both the robot and its carry configuration, or neither")
+    if robot is not None:
+        r_names, r_slope, r_slack, r_jerk = robot_travel_rows(human_limits, robot, q_robot, q_carry, d, limit_margin=limit_margin)
+        names, slope, slack = names + r_names, np.concatenate([slope, r_slope]), np.concatenate([slack, r_slack])
+        jerk = min(jerk, r_jerk)
+    return _solve_rows(names, slope, slack, d, jerk)
 
 
 def _solve_rows(names, slope, slack, d, jerk) -> BaseTravelLimits:
@@ -189,7 +269,7 @@ def _solve_rows(names, slope, slack, d, jerk) -> BaseTravelLimits:
     a_f, a_b = float(fwd[kf]), float(bwd[kb])
     a, binding = (a_f, names[kf]) if a_f <= a_b else (a_b, names[kb])
     msg = (f"base acceleration up to {a:.4g} m/s^2 along ±({d[0]:.3g}, {d[1]:.3g}), limited by {binding} "
-           f"(forward {a_f:.4g} by {names[kf]}, backward {a_b:.4g} by {names[kb]}); jerk {jerk:g} m/s^3 (comfort)")
+           f"(forward {a_f:.4g} by {names[kf]}, backward {a_b:.4g} by {names[kb]}); jerk {jerk:g} m/s^3")
     return BaseTravelLimits(True, BaseTravelStatus.OK, msg, a, jerk, binding, a_f, a_b, names[kf], names[kb],
                             (float(d[0]), float(d[1])), MappingProxyType(per), MappingProxyType(rest))
 
