@@ -20,7 +20,7 @@ import numpy as np
 
 from transfer_planner.human.posture import posture_to_q
 
-__all__ = ["heatmap_figure", "path_figure", "snapshot_figure"]
+__all__ = ["heatmap_figure", "path_figure", "snapshot_figure", "stick_points"]
 
 _INFEASIBLE = "INFEASIBLE: least-violating plan, not safe"
 
@@ -78,8 +78,12 @@ def path_figure(path: Path, table: dict, *, feasible: bool) -> Path:
     return _save(fig, path)
 
 
-def _stick(human, q):
-    """Hip, knee, ankle, shoulder and head-end points of one knot (patient plane), m."""
+def stick_points(human, q):
+    """Hip, knee, ankle, shoulder and head-end points of one knot (patient plane), m.
+
+    ``q = [x_hip, z_hip, phi3, phi1, phi2, phi4]``; each point is ``(x, z)`` (shape ``(2,)``).
+    The snapshots here and the report's animation (``transfer_planner.report.scene``) both draw it.
+    """
     x, z, phi3, phi1, phi2, phi4 = q
     hip = np.array([x, z])
 
@@ -111,7 +115,7 @@ def snapshot_figure(path: Path, nlp, result, table: dict, *, feasible: bool, n_s
     if problem.with_robot:
         pl = problem.placement
         R_pad = {"back": pl.robot.pads[pl.back_side].radius_m, "thigh": pl.robot.pads[pl.thigh_side].radius_m}
-    sticks = [_stick(human, q[k]) for k in knots]
+    sticks = [stick_points(human, q[k]) for k in knots]
     pts = np.concatenate([np.array(st) for st in sticks] + [p_back[knots], p_thigh[knots]])
     xlim = (pts[:, 0].min() - 0.15, pts[:, 0].max() + 0.15)
     ylim = (problem.bed_height_m - 0.25, max(pts[:, 1].max(), problem.bed_height_m + 0.6) + 0.1)

@@ -1,0 +1,298 @@
+"""Per-frame 2-D geometry of a transfer in the patient plane, as arrays (no plotting, no browser).
+
+The view is the patient's sagittal plane, world-fixed: patient-plane ``(x, z)`` maps to world
+``(plane_x_m, hip_y_m + head_side · x, z)`` (``planning.problem.RobotPlacement.to_world``), and a
+world point is drawn at ``x = head_side · (y - hip_y_m)``, ``z`` — its projection along world
+``x``, the forearm axis during the carry, so the forearm pads appear as their cross-sections.
+
+* the person: the stick figure of ``planning.plots.stick_points`` (ankle, knee, hip, shoulder,
+  head end) from the patient's ``q_h = [x_hip, z_hip, phi3, phi1, phi2, phi4]``;
+* the robot: the frame origins (``robot.kinematics.frame_poses``) from the robot frame up the
+  torso (shared chain) and along each arm to its pad, and each pad's silhouette (the projected
+  hull of the cylinder's two end discs; a circle of the pad radius when the forearm lies along
+  world ``x``);
+* the contacts (``human.mechanics.contact_points``) and, where the patient is carried, the forces
+  on the person ``F = N (-n) + f u`` (``human.mechanics.contact_force_vectors``) from the loads
+  of the moving patient (``timing.limits.HumanLimits.loads``: exact inertia, quasi-static closure);
+* bed (box up to ``bed.surface_height_m`` under the lying person) and chair (seat at
+  ``chair.seat_height_m`` at the chair's hip position, seat towards the knees, back rest behind).
+
+Frames are a downsampled subset of the trajectory's samples (``frame_indices``: about
+``frame_rate_Hz`` per second of trajectory, at most ``max_frames``, always the first and the
+last sample).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from transfer_planner.errors import InputError
+from transfer_planner.human.mechanics import contact_force_vectors, contact_points
+from transfer_planner.planning.plots import stick_points
+from transfer_planner.robot.ik import contact_normals
+from transfer_planner.robot.kinematics import frame_poses
+from transfer_planner.timing.limits import REGIONS
+
+__all__ = ["PERSON_POINTS", "Scene", "build_scene", "frame_indices", "pad_silhouette", "to_patient_plane"]
+
+PERSON_POINTS = ("ankle", "knee", "hip", "shoulder", "head")
+"""Order of the stick figure's points (drawn as one polyline)."""
+
+FORCE_SCALE_M_PER_BW = 0.25
+"""Arrow length of a force of one body weight, m."""
+
+_DISC_POINTS = 32
+
+
+def frame_indices(t_s, *, frame_rate_Hz: float = 10.0, max_frames: int = 400) -> np.ndarray:
+    """Sample indices of the animation frames: evenly spread, first and last sample always kept.
+
+    ``min(max_frames, ceil(duration · frame_rate_Hz) + 1)`` frames (at least 2 when there are 2
+    samples), never more than the samples.
+    """
+    t = np.asarray(t_s, dtype=float)
+    if t.ndim != 1 or t.size == 0:
+        raise InputError("trajectory.t_s", t.shape, "expected a non-empty 1-D array of times, s")
+    if not (math.isfinite(frame_rate_Hz) and frame_rate_Hz > 0):
+        raise InputError("report.frame_rate_Hz", frame_rate_Hz, "must be a finite number > 0")
+    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
+        raise InputError("report.max_frames", max_frames, "must be an integer >= 2")
+    n = t.size
+    m = min(max_frames, int(math.ceil((t[-1] - t[0]) * frame_rate_Hz)) + 1, n)
+    return np.unique(np.round(np.linspace(0, n - 1, max(m, min(2, n)))).astype(int))
+
+
+def to_patient_plane(placement, p_world) -> np.ndarray:
+    """World points ``(..., 3)`` → patient-plane ``(..., 2)`` (projection along world ``x``), m.
+
+    Inverse of ``placement.to_world`` on the patient plane.
+    """
+    p = np.asarray(p_world, dtype=float)
+    return np.stack([placement.head_side * (p[..., 1] - placement.hip_y_m), p[..., 2]], -1)
+
+
+def pad_silhouette(placement, centre_world, R_world, radius_m: float, length_m: float, n_directions: int = 64) -> np.ndarray:
+    """Closed outline ``(..., n_directions + 1, 2)`` of a pad cylinder projected on the patient plane, m.
+
+    The cylinder (axis ``R[:, 0]`` through ``centre``, ``length_m`` long, ``radius_m``) is the
+    convex hull of its end discs; the outline takes, for each of ``n_directions`` plane directions,
+    the extreme point of the projected disc points (``_DISC_POINTS`` per disc).
+    """
+    c, R = np.asarray(centre_world, float), np.asarray(R_world, float)
+    theta = np.linspace(0.0, 2.0 * np.pi, _DISC_POINTS, endpoint=False)
+    ax, e1, e2 = R[..., :, 0], R[..., :, 1], R[..., :, 2]
+    ring = radius_m * (np.cos(theta)[:, None] * e1[..., None, :] + np.sin(theta)[:, None] * e2[..., None, :])
+    ends = [c[..., None, :] + s * 0.5 * length_m * ax[..., None, :] + ring for s in (-1.0, 1.0)]
+    pts = to_patient_plane(placement, np.concatenate(ends, axis=-2))  # (..., 2 * _DISC_POINTS, 2)
+    phi = np.linspace(0.0, 2.0 * np.pi, n_directions + 1)
+    d = np.stack([np.cos(phi), np.sin(phi)], -1)  # (n_directions + 1, 2), closed
+    k = np.argmax(np.einsum("...pj,dj->...dp", pts, d), axis=-1)  # (..., n_directions + 1)
+    return np.take_along_axis(pts, k[..., None], axis=-2)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Scene:
+    """2-D geometry of the animation frames (patient plane ``(x, z)``, m; forces N).
+
+    Attributes
+    ----------
+    index : ndarray of int, shape (m,)
+        Trajectory sample of each frame.
+    t_s : ndarray, shape (m,)
+        Time of each frame, s.
+    carried : ndarray of bool, shape (m,)
+    person : ndarray, shape (m, 5, 2)
+        Stick-figure points in ``PERSON_POINTS`` order.
+    torso : ndarray, shape (m, P, 2)
+        Robot frame origins from the robot frame to the last link both arms share.
+    arms : Mapping[str, ndarray]
+        Side → ``(m, P_side, 2)`` frame origins from that shared link to the side's pad centre.
+    pad_centre : Mapping[str, ndarray]
+        Side → ``(m, 2)`` projected pad centre (on the forearm axis).
+    pad_outline : Mapping[str, ndarray]
+        Side → ``(m, K, 2)`` closed pad silhouette (``pad_silhouette``).
+    pad_side : Mapping[str, str]
+        Region (``back``, ``thigh``) → the arm that holds it.
+    pad_radius_m : Mapping[str, float]
+        Side → pad radius, m.
+    contact : Mapping[str, ndarray]
+        Region → ``(m, 2)`` contact point on the body surface.
+    normal : Mapping[str, ndarray]
+        Region → ``(m, 2)`` outward (posterior) unit normal at the contact.
+    force_N : Mapping[str, ndarray]
+        Region → ``(m, 2)`` force on the person, N; NaN where not carried.
+    force_scale_m_per_N : float
+        Arrow length per newton (``FORCE_SCALE_M_PER_BW`` per body weight).
+    bed : ndarray, shape (5, 2)
+        Closed outline of the bed box.
+    chair : ndarray, shape (P, 2)
+        Chair outline (seat box, legs, back rest; NaN rows separate the pieces).
+    chair_hip_x_m : float
+        Patient-plane ``x`` of the chair's hip position, m.
+    bounds : tuple of float
+        ``(x_min, x_max, z_min, z_max)`` enclosing everything drawn, m.
+    """
+
+    index: np.ndarray
+    t_s: np.ndarray
+    carried: np.ndarray
+    person: np.ndarray
+    torso: np.ndarray
+    arms: Mapping[str, np.ndarray]
+    pad_centre: Mapping[str, np.ndarray]
+    pad_outline: Mapping[str, np.ndarray]
+    pad_side: Mapping[str, str]
+    pad_radius_m: Mapping[str, float]
+    contact: Mapping[str, np.ndarray]
+    normal: Mapping[str, np.ndarray]
+    force_N: Mapping[str, np.ndarray]
+    force_scale_m_per_N: float
+    bed: np.ndarray
+    chair: np.ndarray
+    chair_hip_x_m: float
+    bounds: tuple[float, float, float, float]
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.index.size)
+
+    def arrows(self, region: str, head_m: float = 0.035) -> np.ndarray:
+        """Polyline ``(m, 6, 2)`` of each frame's force arrow on ``region`` (shaft, NaN, head); NaN when not carried."""
+        p = self.contact[region]
+        tip = p + self.force_scale_m_per_N * self.force_N[region]
+        d = tip - p
+        length = np.linalg.norm(d, axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u = d / length
+        u = np.where(length > 1e-9, u, 0.0)
+        w = np.stack([-u[:, 1], u[:, 0]], -1)
+        h = np.minimum(head_m, 0.5 * length)
+        gap = np.full_like(p, np.nan)
+        out = np.stack([p, tip, gap, tip - h * u + 0.5 * h * w, tip, tip - h * u - 0.5 * h * w], 1)
+        out[~np.isfinite(self.force_N[region]).all(-1)] = np.nan
+        return out
+
+
+def _chains(robot) -> tuple[list[str], dict[str, list[str]]]:
+    """Link names of the torso chain (robot frame → last shared link) and of each arm (→ its pad)."""
+    base = robot.frame_node(robot.base_frame)
+    chains = {}
+    for side, pad in robot.pads.items():
+        nodes = [int(i) for i in robot.ancestors(pad.frame)]
+        nodes = nodes[nodes.index(base):] if base >= 0 else nodes
+        chains[side] = [robot.link_names[i] for i in nodes]
+    a, b = chains["left"], chains["right"]
+    k = 0
+    while k < min(len(a), len(b)) and a[k] == b[k]:
+        k += 1
+    if k == 0:
+        raise InputError("robot.pads", robot.base_frame, "the arms share no link with the robot frame")
+    return a[:k], {side: c[k - 1:] for side, c in chains.items()}
+
+
+def _person_polyline(human, q_h) -> np.ndarray:
+    """``(m, 5, 2)`` stick-figure points (``PERSON_POINTS`` order) of postures ``q_h`` (m, 6)."""
+    out = np.empty((q_h.shape[0], len(PERSON_POINTS), 2))
+    for k, q in enumerate(q_h):
+        hip, knee, ankle, shoulder, head = stick_points(human, q)
+        out[k] = (ankle, knee, hip, shoulder, head)
+    return out
+
+
+def _furniture(problem, chair, person_start: np.ndarray, person_end: np.ndarray, placement) -> tuple[np.ndarray, np.ndarray, float]:
+    """Bed outline under the lying person and the chair outline at the chair's hip position."""
+    zb = problem.bed_height_m
+    x0, x1 = float(person_start[:, 0].min()) - 0.10, float(person_start[:, 0].max()) + 0.15
+    bed = np.array([[x0, 0.0], [x1, 0.0], [x1, zb], [x0, zb], [x0, 0.0]])
+    hip_y = float(chair.hip_robot_m[1])  # its world x is dropped by the projection
+    xc = placement.head_side * (hip_y - placement.hip_y_m)
+    zs = float(chair.seat_height_m)
+    toward_knee = 1.0 if person_end[1, 0] >= person_end[2, 0] else -1.0
+    depth = max(0.8 * problem.human.thigh.length_m, 0.35)
+    front, back = xc + toward_knee * depth, xc - toward_knee * 0.12
+    lo, hi = min(front, back), max(front, back)
+    nan = [np.nan, np.nan]
+    chair_xy = np.array([
+        [lo, zs - 0.06], [hi, zs - 0.06], [hi, zs], [lo, zs], [lo, zs - 0.06], nan,  # seat
+        [front, zs - 0.06], [front, 0.0], nan, [back, zs - 0.06], [back, 0.0], nan,  # legs
+        [back, zs], [back - toward_knee * 0.10, zs + 0.50],  # back rest
+    ])
+    return bed, chair_xy, xc
+
+
+def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_Hz: float = 10.0,
+                max_frames: int = 400) -> Scene:
+    """The animation frames of ``trajectory`` (module docstring).
+
+    Parameters
+    ----------
+    trajectory : TransferTrajectory
+        ``t_s`` (n,), ``q``/``qd``/``qdd`` (n, dof) laid out as ``layout`` (robot joints, then
+        the patient's 6), ``carried`` (n,) bool.
+    problem : PlanProblem
+        With a robot placement (``problem.placement``): the view plane, the person, the bed.
+    robot : RobotModel
+    human_limits : HumanLimits
+        The plan's contacts and the loads of the moving patient.
+    chair : object
+        ``seat_height_m`` and ``hip_robot_m`` (world ``x, y``) of the chair (``scenario.chair``).
+    frame_rate_Hz, max_frames : float, int
+        Frame downsampling (``frame_indices``).
+    """
+    placement = problem.placement
+    if placement is None:
+        raise InputError("problem.placement", None, "the report needs a plan with the robot")
+    layout = trajectory.layout
+    if not layout.with_human or layout.n_robot != robot.n_dof:
+        raise InputError("trajectory.layout", (layout.n_robot, layout.with_human),
+                         f"expected the robot's {robot.n_dof} joints and the patient's 6 coordinates")
+    idx = frame_indices(trajectory.t_s, frame_rate_Hz=frame_rate_Hz, max_frames=max_frames)
+    q = np.asarray(trajectory.q, float)[idx]
+    q_r, q_h = q[:, layout.robot], q[:, layout.human]
+    carried = np.asarray(trajectory.carried, bool)[idx]
+    human = human_limits.human
+    person = _person_polyline(human, q_h)
+    torso_links, arm_links = _chains(robot)
+    frames = sorted({*torso_links, *(link for c in arm_links.values() for link in c)})
+    poses = frame_poses(robot, q_r, frames)
+    origin = {f: to_patient_plane(placement, poses[f][0]) for f in frames}
+    torso = np.stack([origin[f] for f in torso_links], 1)
+    arms = {side: np.stack([origin[f] for f in links], 1) for side, links in arm_links.items()}
+    pad_centre, pad_outline, pad_radius = {}, {}, {}
+    for side, pad in robot.pads.items():
+        p, R = poses[pad.frame]
+        pad_centre[side] = to_patient_plane(placement, p)
+        pad_outline[side] = pad_silhouette(placement, p, R, pad.radius_m, pad.length_m)
+        pad_radius[side] = float(pad.radius_m)
+    p_back, p_thigh = contact_points(human, q_h, human_limits.d_back_m, human_limits.d_thigh_m)
+    n_back, n_thigh = contact_normals(q_h)
+    force = {r: np.full((idx.size, 2), np.nan) for r in REGIONS}
+    if np.any(carried):
+        hb = layout.human
+        sel = idx[carried]
+        loads = human_limits.loads(np.asarray(trajectory.q)[sel][:, hb], np.asarray(trajectory.qd)[sel][:, hb],
+                                   np.asarray(trajectory.qdd)[sel][:, hb])
+        F_back, F_thigh = contact_force_vectors(q_h[carried], loads)
+        force["back"][carried], force["thigh"][carried] = F_back, F_thigh
+    bed, chair_xy, chair_x = _furniture(problem, chair, person[0], person[-1], placement)
+    scale = FORCE_SCALE_M_PER_BW / max(problem.mg, 1.0)
+    drawn = [person.reshape(-1, 2), torso.reshape(-1, 2), bed, chair_xy,
+             *(a.reshape(-1, 2) for a in arms.values()), *(o.reshape(-1, 2) for o in pad_outline.values())]
+    for r, p in (("back", p_back), ("thigh", p_thigh)):
+        drawn.append(np.where(np.isfinite(force[r]), p + scale * force[r], p))
+    pts = np.concatenate(drawn)
+    pts = pts[np.isfinite(pts).all(-1)]
+    x_min, z_min = pts.min(0) - 0.10
+    x_max, z_max = pts.max(0) + 0.10
+    frozen = MappingProxyType
+    return Scene(index=idx, t_s=np.asarray(trajectory.t_s, float)[idx], carried=carried, person=person, torso=torso,
+                 arms=frozen(arms), pad_centre=frozen(pad_centre), pad_outline=frozen(pad_outline),
+                 pad_side=frozen({"back": placement.back_side, "thigh": placement.thigh_side}),
+                 pad_radius_m=frozen(pad_radius), contact=frozen({"back": p_back, "thigh": p_thigh}),
+                 normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale), bed=bed, chair=chair_xy,
+                 chair_hip_x_m=float(chair_x), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))

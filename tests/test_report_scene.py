@@ -1,0 +1,159 @@
+"""Geometry of the report's animation frames (``report.scene``) and its load curves (``report.curves``).
+
+The trajectory is the default scenario's plan carried through its toppra-retimed posture
+adjustment (``report_fixtures``, ~2 s to build), with an approach before (not carried) and a base
+travel after (carried).
+
+Tolerances (written down, with their reasons):
+
+* stick-figure segment lengths and directions, the projection's inverse, pad silhouettes of exactly
+  known orientation: 1e-9 m (float64 trigonometry and sums of a few O(1) terms; differences are round-off);
+* pad tangency (the pad axis at the contact point plus one pad radius along the outward normal, DESIGN.md
+  "Pad geometry") where the patient is carried: 1e-6 m at the plan's knots (the planner's constraint
+  tolerance; the first carried frame is knot 0), 1 mm in between (the robot's and the patient's
+  coordinates are interpolated by one C2 spline each, so the rigid contact is kept only up to the
+  interpolation error, measured ~2e-5 m here; 1 mm is 1/60 of the pad radius and below one pixel of
+  the page's ~2.7 m wide scene);
+* static equilibrium of the drawn forces (hold segment, qd = qdd = 0): 1e-9 of the body weight (the
+  mechanics' linear solve; round-off);
+* curves against the independent verification (``timing.verify.verify_samples``, its own load and
+  pressure evaluation at the same samples): 1e-9 relative.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import report_fixtures
+from transfer_planner.conventions import G
+from transfer_planner.errors import InputError
+from transfer_planner.report.curves import load_curves
+from transfer_planner.report.scene import PERSON_POINTS, build_scene, frame_indices, pad_silhouette, to_patient_plane
+
+
+@pytest.fixture(scope="module")
+def transfer():
+    scenario, problem, robot, human, traj = report_fixtures.build()
+    scene = build_scene(traj, problem=problem, robot=robot, human_limits=human, chair=scenario.chair)
+    return scenario, problem, robot, human, traj, scene
+
+
+def test_frame_downsampling_keeps_the_first_and_last_state():
+    t = np.arange(3001) / 100.0  # 30 s at 100 Hz
+    idx = frame_indices(t, frame_rate_Hz=10.0, max_frames=400)
+    assert idx[0] == 0 and idx[-1] == t.size - 1
+    assert idx.size == 301 and np.all(np.diff(idx) > 0)  # ~10 Hz: 30 s · 10 + 1
+    np.testing.assert_allclose(np.diff(t[idx]), 0.1, atol=0.011)  # even spread, one sample of jitter
+    long = np.arange(12001) / 100.0  # 120 s: capped
+    idx = frame_indices(long, frame_rate_Hz=10.0, max_frames=400)
+    assert idx.size == 400 and idx[0] == 0 and idx[-1] == long.size - 1
+    assert list(frame_indices(np.array([0.0, 0.01]))) == [0, 1]
+    assert list(frame_indices(np.array([0.0]))) == [0]
+    for bad in ({"frame_rate_Hz": 0.0}, {"max_frames": 1}, {"frame_rate_Hz": math.nan}):
+        with pytest.raises(InputError):
+            frame_indices(t, **bad)
+
+
+def test_scene_frames_are_the_trajectory_samples(transfer):
+    *_, traj, scene = transfer
+    assert scene.index[0] == 0 and scene.index[-1] == traj.t_s.size - 1
+    np.testing.assert_array_equal(scene.t_s, traj.t_s[scene.index])
+    np.testing.assert_array_equal(scene.carried, traj.carried[scene.index])
+    assert scene.carried.any() and not scene.carried.all()
+
+
+def test_stick_figure_has_the_models_segment_lengths_and_link_angles(transfer):
+    _, _, _, human, traj, scene = transfer
+    model = human.human
+    P = {name: scene.person[:, i] for i, name in enumerate(PERSON_POINTS)}
+    q = traj.q[scene.index][:, traj.layout.human]
+    np.testing.assert_allclose(P["hip"], q[:, :2], atol=1e-12)
+    # re-derived here: each segment is its link's length along its absolute angle (DESIGN.md conventions)
+    for a, b, link, phi in (("hip", "knee", model.thigh, q[:, 3]), ("knee", "ankle", model.shank, q[:, 4]),
+                            ("hip", "shoulder", model.upper_body, q[:, 2]), ("shoulder", "head", model.head, q[:, 5])):
+        d = P[b] - P[a]
+        np.testing.assert_allclose(np.linalg.norm(d, axis=1), link.length_m, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(d, link.length_m * np.stack([np.cos(phi), np.sin(phi)], -1), rtol=0, atol=1e-9)
+
+
+def test_pads_touch_the_body_at_the_contacts_while_carried(transfer):
+    _, problem, robot, human, traj, scene = transfer
+    c = scene.carried
+    for region in ("back", "thigh"):
+        side = scene.pad_side[region]
+        R = robot.pads[side].radius_m
+        gap = np.linalg.norm(scene.pad_centre[side] - (scene.contact[region] + R * scene.normal[region]), axis=1)
+        first = int(np.argmax(c))
+        assert gap[first] < 1e-6, (region, gap[first])  # knot 0 of the plan
+        assert np.max(gap[c]) < 1e-3, (region, np.max(gap[c]))
+        # the check can fail: during the approach the arms are still 0.35 rad low at the shoulders
+        assert gap[0] > 0.05, (region, gap[0])
+        # the forearms lie along world x while carried: the silhouette is the pad's circle
+        r = np.linalg.norm(scene.pad_outline[side][c] - scene.pad_centre[side][c][:, None], axis=-1)
+        np.testing.assert_allclose(r, R, rtol=0, atol=1e-3)
+    assert scene.pad_side["back"] == problem.placement.back_side
+
+
+def test_projection_is_the_inverse_of_the_patient_plane_embedding(transfer):
+    _, problem, robot, _, traj, scene = transfer
+    pl = problem.placement
+    rng = np.random.default_rng(3)
+    x, z = rng.uniform(-2, 2, 50), rng.uniform(0, 2, 50)
+    np.testing.assert_allclose(to_patient_plane(pl, pl.to_world(x, z)), np.stack([x, z], -1), rtol=0, atol=1e-12)
+    # the robot frame (torso chain's first point) follows the base joints: x = head_side (base_y - hip_y), z = 0
+    qr = traj.q[scene.index][:, traj.layout.robot]
+    base_y = qr[:, robot.joint_names.index("base_y")]
+    np.testing.assert_allclose(scene.torso[:, 0, 0], pl.head_side * (base_y - pl.hip_y_m), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(scene.torso[:, 0, 1], 0.0, atol=1e-9)
+    assert np.ptp(base_y) > 0.5  # the base really travels in this trajectory
+
+
+def test_pad_silhouette_of_known_orientations(transfer):
+    pl = transfer[1].placement
+    R_pad, L = 0.06, 0.5
+    c = pl.to_world(0.3, 0.9)
+    along_x = np.eye(3)  # forearm axis = world x: seen end-on, a circle
+    out = pad_silhouette(pl, c, along_x, R_pad, L)
+    np.testing.assert_allclose(np.linalg.norm(out - [0.3, 0.9], axis=1), R_pad, rtol=0, atol=1e-9)
+    along_y = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # axis = world y: a 2R x L rectangle side-on
+    out = pad_silhouette(pl, c, along_y, R_pad, L)
+    np.testing.assert_allclose(out.min(0), [0.3 - L / 2, 0.9 - R_pad], atol=1e-9)
+    np.testing.assert_allclose(out.max(0), [0.3 + L / 2, 0.9 + R_pad], atol=1e-9)
+
+
+def test_drawn_forces_balance_the_weight_at_rest_and_vanish_when_not_carried(transfer):
+    _, problem, _, human, traj, scene = transfer
+    hold = next(s for s in traj.segments if s.name == "hold")
+    at_rest = scene.carried & (scene.t_s > hold.t_start_s + 1e-6) & (scene.t_s < hold.t_end_s - 1e-6)
+    assert at_rest.sum() >= 3
+    total = scene.force_N["back"][at_rest] + scene.force_N["thigh"][at_rest]  # the forces on the person
+    mg = human.human.total_mass_kg * G
+    np.testing.assert_allclose(total, np.tile([0.0, mg], (at_rest.sum(), 1)), rtol=0, atol=1e-9 * mg)
+    assert np.all(np.isnan(scene.force_N["back"][~scene.carried]))
+    arrows = scene.arrows("back")
+    np.testing.assert_allclose(arrows[at_rest, 1] - arrows[at_rest, 0],
+                               scene.force_scale_m_per_N * scene.force_N["back"][at_rest], atol=1e-12)
+    np.testing.assert_allclose(scene.force_scale_m_per_N * mg, 0.25, rtol=1e-12)  # one body weight = 0.25 m
+
+
+def test_curves_agree_with_the_independent_verification(transfer):
+    _, _, robot, human, traj, _ = transfer
+    curves = load_curves(traj, human)
+    report = report_fixtures.verification(robot, human, traj)
+    for region in ("back", "thigh"):
+        assert np.all(np.isnan(curves.peak_kPa[region][~traj.carried]))
+        peak = curves.peak(region)
+        check = report.checks[f"contact/{region}/pressure"]
+        np.testing.assert_allclose(1e3 * peak.peak_kPa, check.value, rtol=1e-9)
+        assert peak.time_s == pytest.approx(check.time_s, abs=1e-9)
+        assert peak.band_low_kPa < peak.peak_kPa < peak.band_high_kPa
+        N_min = report.checks[f"contact/{region}/normal_min"]
+        np.testing.assert_allclose(np.nanmin(curves.normal_N[region]), N_min.value, rtol=1e-9)
+        # friction utilization |f| / (mu N) and the verification's |f| <= (1 - margin) mu N agree on the worst sample
+        fr = report.checks[f"contact/{region}/friction"]
+        util = curves.friction_utilization[region]
+        margin = np.where(traj.carried, (curves.friction_limit - util) * curves.normal_N[region], np.inf)  # / mu
+        k = int(np.argmin(margin))
+        assert traj.t_s[k] == pytest.approx(fr.time_s, abs=1e-9)
+    assert curves.friction_limit == pytest.approx(1.0 - human.friction_safety_margin)
