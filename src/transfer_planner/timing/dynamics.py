@@ -22,9 +22,9 @@ wrenches are linear in the contact loads, which are themselves ``a s̈ + b ṡ²
     A = rnea(q, 0, p_r') - tau_g - J^T w[a],   B = rnea(q, p_r', p_r'') - tau_g - J^T w[b],
     C = tau_g - J^T w[c]                        (``torque_coefficients``),
 
-the link part from pinocchio, the ``J^T w`` part from the package's tree walk
-(``robot.kinematics.joint_torques``, checked against pinocchio to 1e-9 in the tests) batched over
-all gridpoints. ``C`` at rest is the static load of ``robot.loads.joint_loads``.
+the link part from pinocchio, the ``J^T w`` part from the package's tree walk (world-aligned point
+Jacobians, ``robot.kinematics.frame_jacobian``, checked against pinocchio to 1e-9 in the tests)
+batched over all gridpoints. ``C`` at rest is the static load of ``robot.loads.joint_loads``.
 """
 
 from __future__ import annotations
@@ -200,19 +200,20 @@ def pad_wrenches_from_loads(human, q_human, loads) -> tuple[PadWrench, PadWrench
     return tuple(out)
 
 
-def _loaded_static(robot, q, wrenches) -> np.ndarray:
-    """``tau_g - sum_k J_k^T w_k`` (n, n_dof) with the package's batched tree walk."""
-    from transfer_planner.robot.kinematics import joint_torques
+def _point_jacobians(robot, q, wrenches) -> list[np.ndarray]:
+    """World-aligned linear Jacobian (n, 3, n_dof) at each wrench's point (the package's batched tree walk)."""
+    from transfer_planner.robot.kinematics import frame_jacobian
 
-    items = [(robot.pads[w.side].frame, np.hstack([w.force_N, np.zeros_like(w.force_N)]), w.point_m) for w in wrenches]
-    return np.atleast_2d(joint_torques(robot, q, items))
+    return [np.atleast_3d(frame_jacobian(robot, q, robot.pads[w.side].frame, w.point_m))[:, :3, :] for w in wrenches]
 
 
-def torque_coefficients(path, robot, human, gridpoints, *, dynamic: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def torque_coefficients(path, robot, human, gridpoints, *, dynamic: bool = True,
+                        human_coefficients=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``tau = A s̈ + B ṡ² + C`` (each (n, n_dof), N·m or N) of the robot carrying the patient along ``path``.
 
     ``human`` (``HumanLimits`` with a placement) adds the pad wrenches; ``None``: the robot alone.
     ``dynamic=False`` drops every inertial term (``A = B = 0``; ``C`` is the static load).
+    ``human_coefficients``: ``retime.human_load_coefficients`` at the same gridpoints, if already computed.
     """
     from transfer_planner.timing.retime import LOAD_ROWS, human_load_coefficients
 
@@ -232,13 +233,15 @@ def torque_coefficients(path, robot, human, gridpoints, *, dynamic: bool = True)
     if not lay.with_human:
         raise InputError("path.layout", "no patient coordinates", "the pad wrenches need a path with the patient's q")
     qh = P[:, lay.human]
-    parts = human_load_coefficients(path, human, grid, dynamic=dynamic)
-    n = grid.size
-    # one batched tree walk for the three parts: wrench coefficients stacked along the sample axis
-    coef = SimpleNamespace(**{name: np.concatenate([x[:, k] for x in parts]) for k, name in enumerate(LOAD_ROWS)})
-    wrenches = pad_wrenches_from_loads(human, np.tile(qh, (3, 1)), coef)
-    ext = _loaded_static(robot, np.tile(q, (3, 1)), wrenches) - np.tile(C, (3, 1))  # -J^T w of each part
-    return A + ext[:n], B + ext[n:2 * n], C + ext[2 * n:]
+    parts = human_load_coefficients(path, human, grid, dynamic=dynamic) if human_coefficients is None else human_coefficients
+    # the contact points (and so the Jacobians) depend on q only; the forces of each part are linear in its loads
+    wrenches = [pad_wrenches_from_loads(human, qh, SimpleNamespace(**{name: x[:, k] for k, name in enumerate(LOAD_ROWS)}))
+                for x in parts]
+    jacobians = _point_jacobians(robot, q, wrenches[0])
+    out = [A, B, C]
+    for i, part in enumerate(wrenches):
+        out[i] = out[i] - sum(np.einsum("nk,nkj->nj", w.force_N, J) for w, J in zip(part, jacobians))
+    return tuple(out)
 
 
 def torque_rows(robot) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:

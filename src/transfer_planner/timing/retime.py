@@ -177,7 +177,8 @@ class RobotTorqueConstraint(LinearConstraint):
     ``dynamic=False``: static torques only (the quasi-static baseline).
     """
 
-    def __init__(self, robot, human: HumanLimits | None, layout: PathLayout, *, margin: float = 0.0, dynamic: bool = True) -> None:
+    def __init__(self, robot, human: HumanLimits | None, layout: PathLayout, *, margin: float = 0.0, dynamic: bool = True,
+                 coefficients: _HumanCoefficients | None = None) -> None:
         from transfer_planner.timing.dynamics import robot_dynamics, torque_rows
 
         super().__init__()
@@ -189,12 +190,14 @@ class RobotTorqueConstraint(LinearConstraint):
         self.discretization_type, self.identical = DiscretizationType.Interpolation, True
         self.names, self.F, g = torque_rows(robot)
         self.g = (1.0 - margin) * g
+        self.coefficients = coefficients or (_HumanCoefficients(human, dynamic) if human is not None else None)
         self._format_string = f"    robot joint torques ({len(self.names)} rows, link dynamics + pad wrenches)\n"
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         from transfer_planner.timing.dynamics import torque_coefficients
 
-        a, b, c = torque_coefficients(path, self.robot, self.human, gridpoints, dynamic=self.dynamic)
+        human = self.coefficients(path, gridpoints) if self.human is not None else None
+        a, b, c = torque_coefficients(path, self.robot, self.human, gridpoints, dynamic=self.dynamic, human_coefficients=human)
         return canlinear_colloc_to_interpolate(a, b, c, self.F, self.g, None, None, gridpoints, identical=True)
 
 
@@ -280,18 +283,34 @@ def human_load_rows(human: HumanLimits, margin: float = 0.0) -> tuple[np.ndarray
     return F, g
 
 
+class _HumanCoefficients:
+    """``human_load_coefficients`` of the last (path, gridpoints), shared by the constraints that need them."""
+
+    def __init__(self, human: HumanLimits, dynamic: bool) -> None:
+        self.human, self.dynamic, self._key, self._value = human, dynamic, None, None
+
+    def __call__(self, path, gridpoints):
+        grid = np.asarray(gridpoints, dtype=float)
+        key = (path, grid.tobytes())
+        if self._key is None or self._key[0] is not path or self._key[1] != key[1]:
+            self._key, self._value = key, human_load_coefficients(path, self.human, grid, dynamic=self.dynamic)
+        return self._value
+
+
 class HumanLoadConstraint(LinearConstraint):
     """The second-order human-side constraint (module docstring), interpolation discretization."""
 
-    def __init__(self, human: HumanLimits, layout: PathLayout, *, margin: float = 0.0, dynamic: bool = True) -> None:
+    def __init__(self, human: HumanLimits, layout: PathLayout, *, margin: float = 0.0, dynamic: bool = True,
+                 coefficients: _HumanCoefficients | None = None) -> None:
         super().__init__()
         self.dof, self.human, self.dynamic = layout.dof, human, dynamic
         self.discretization_type, self.identical = DiscretizationType.Interpolation, True
         self.F, self.g = human_load_rows(human, margin)
+        self.coefficients = coefficients or _HumanCoefficients(human, dynamic)
         self._format_string = "    human contact loads: N window, friction cones (D'Alembert)\n"
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-        a, b, c = human_load_coefficients(path, self.human, gridpoints, dynamic=self.dynamic)
+        a, b, c = self.coefficients(path, gridpoints)
         return canlinear_colloc_to_interpolate(a, b, c, self.F, self.g, None, None, gridpoints, identical=True)
 
 
@@ -489,12 +508,13 @@ def build_constraints(path: GeometricPath, robot, human: HumanLimits | None, set
     lay = path.layout
     cons = [RobotVelocityConstraint(lay, robot.max_velocity * settings.velocity_scale * (1 - m)),
             RobotAccelerationConstraint(lay, robot.max_acceleration * settings.acceleration_scale * (1 - m))]
+    shared = _HumanCoefficients(human, settings.dynamic) if human is not None else None
     if human is not None:
-        cons.append(HumanLoadConstraint(human, lay, margin=m, dynamic=settings.dynamic))
+        cons.append(HumanLoadConstraint(human, lay, margin=m, dynamic=settings.dynamic, coefficients=shared))
         if settings.head_acceleration and settings.dynamic:
             cons.append(HeadAccelerationConstraint(human, lay, margin=m, sides=settings.head_polygon_sides))
     if settings.torque:
-        cons.append(RobotTorqueConstraint(robot, human, lay, margin=m, dynamic=settings.dynamic))
+        cons.append(RobotTorqueConstraint(robot, human, lay, margin=m, dynamic=settings.dynamic, coefficients=shared))
     return cons
 
 
