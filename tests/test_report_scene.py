@@ -157,3 +157,26 @@ def test_curves_agree_with_the_independent_verification(transfer):
         k = int(np.argmin(margin))
         assert traj.t_s[k] == pytest.approx(fr.time_s, abs=1e-9)
     assert curves.friction_limit == pytest.approx(1.0 - human.friction_safety_margin)
+
+
+def test_page_names_every_failed_limit_with_value_limit_and_time(transfer, tmp_path):
+    """A robot with half the velocity limits fails verification; the page lists each failed check."""
+    import dataclasses
+    import re
+
+    from transfer_planner.report import write_report
+
+    scenario, problem, robot, human, traj, _ = transfer
+    slow = dataclasses.replace(robot, max_velocity=0.5 * robot.max_velocity)
+    report = report_fixtures.verification(slow, human, traj)
+    assert not report.success and report.violated
+    path = write_report(tmp_path / "report.html", traj, problem=problem, robot=robot, human_limits=human,
+                        verification=report, chair=scenario.chair, summary={"scenario": "default"}, max_frames=20)
+    page = path.read_text(encoding="utf-8")
+    assert "Verification: FAILED" in page
+    rows = re.findall(r"<table class=\"failed\">.*?</table>", page, re.S)[0]
+    for name in report.violated:
+        c = report.checks[name]
+        assert re.search(rf"<td>{re.escape(name)}</td><td>{c.value:.4g}</td><td>{c.limit:.4g}</td><td>{re.escape(c.unit)}</td>"
+                         rf"<td>{c.time_s:.4g}</td>", rows), name
+    assert len(re.findall(r'"name":"f\d+"', page)) == 20  # the animation frames (plotly JSON): max_frames is honoured

@@ -6,7 +6,9 @@ world point is drawn at ``x = head_side · (y - hip_y_m)``, ``z`` — its projec
 ``x``, the forearm axis during the carry, so the forearm pads appear as their cross-sections.
 
 * the person: the stick figure of ``planning.plots.stick_points`` (ankle, knee, hip, shoulder,
-  head end) from the patient's ``q_h = [x_hip, z_hip, phi3, phi1, phi2, phi4]``;
+  head end) from the patient's ``q_h = [x_hip, z_hip, phi3, phi1, phi2, phi4]``, shifted by the
+  in-plane part of the trajectory's ``plane_offset_m`` where it has one (a base travel across the
+  plane moves the patient plane along world ``x``, which the projection drops);
 * the robot: the frame origins (``robot.kinematics.frame_poses``) from the robot frame up the
   torso (shared chain) and along each arm to its pad, and each pad's silhouette (the projected
   hull of the cylinder's two end discs; a circle of the pad radius when the forearm lies along
@@ -204,12 +206,21 @@ def _person_polyline(human, q_h) -> np.ndarray:
     return out
 
 
+def _chair_xy(chair) -> tuple[float, float]:
+    """World ``(x, y)`` of the hip on the seat: ``timing.transfer.Chair.hip_xy_m`` or ``scenario.chair.hip_robot_m``."""
+    xy = getattr(chair, "hip_xy_m", None)
+    xy = getattr(chair, "hip_robot_m", None) if xy is None else xy
+    if xy is None or len(xy) != 2:
+        raise InputError("chair.hip_robot_m", xy, "expected the chair's hip (x, y) in the robot frame, m")
+    return float(xy[0]), float(xy[1])
+
+
 def _furniture(problem, chair, person_start: np.ndarray, person_end: np.ndarray, placement) -> tuple[np.ndarray, np.ndarray, float]:
     """Bed outline under the lying person and the chair outline at the chair's hip position."""
     zb = problem.bed_height_m
     x0, x1 = float(person_start[:, 0].min()) - 0.10, float(person_start[:, 0].max()) + 0.15
     bed = np.array([[x0, 0.0], [x1, 0.0], [x1, zb], [x0, zb], [x0, 0.0]])
-    hip_y = float(chair.hip_robot_m[1])  # its world x is dropped by the projection
+    hip_y = float(_chair_xy(chair)[1])  # its world x is dropped by the projection
     xc = placement.head_side * (hip_y - placement.hip_y_m)
     zs = float(chair.seat_height_m)
     toward_knee = 1.0 if person_end[1, 0] >= person_end[2, 0] else -1.0
@@ -239,8 +250,9 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
     robot : RobotModel
     human_limits : HumanLimits
         The plan's contacts and the loads of the moving patient.
-    chair : object
-        ``seat_height_m`` and ``hip_robot_m`` (world ``x, y``) of the chair (``scenario.chair``).
+    chair : Chair or ChairSpec
+        ``seat_height_m`` and the hip's world ``(x, y)`` on the seat (``timing.transfer.Chair``'s
+        ``hip_xy_m`` or ``scenario.chair``'s ``hip_robot_m``).
     frame_rate_Hz, max_frames : float, int
         Frame downsampling (``frame_indices``).
     """
@@ -256,7 +268,12 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
     q_r, q_h = q[:, layout.robot], q[:, layout.human]
     carried = np.asarray(trajectory.carried, bool)[idx]
     human = human_limits.human
-    person = _person_polyline(human, q_h)
+    offset = getattr(trajectory, "plane_offset_m", None)  # world translation of the patient plane, (n, 3) m
+    shift = np.zeros((idx.size, 2))
+    if offset is not None:  # its in-plane part moves the drawing; world x (across the plane) is projected away
+        o = np.asarray(offset, float)[idx]
+        shift = np.stack([placement.head_side * o[:, 1], o[:, 2]], -1)
+    person = _person_polyline(human, q_h) + shift[:, None, :]
     torso_links, arm_links = _chains(robot)
     frames = sorted({*torso_links, *(link for c in arm_links.values() for link in c)})
     poses = frame_poses(robot, q_r, frames)
@@ -270,6 +287,7 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
         pad_outline[side] = pad_silhouette(placement, p, R, pad.radius_m, pad.length_m)
         pad_radius[side] = float(pad.radius_m)
     p_back, p_thigh = contact_points(human, q_h, human_limits.d_back_m, human_limits.d_thigh_m)
+    p_back, p_thigh = p_back + shift, p_thigh + shift
     n_back, n_thigh = contact_normals(q_h)
     force = {r: np.full((idx.size, 2), np.nan) for r in REGIONS}
     if np.any(carried):
