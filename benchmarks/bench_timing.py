@@ -143,10 +143,23 @@ def bench_verify(repeats: int, n_samples: int = 3000) -> None:
         print(f"  {key}: {out[key].message}")
 
 
-def compare_posture_adjustment() -> None:
-    """The README comparison: toppra vs (a) uniform time scaling vs (b) quasi-static limits only."""
+def compare_posture_adjustment(kinematic_scale: float = 1.0, head_m_s2: float | None = None) -> None:
+    """The README comparison: toppra vs (a) uniform time scaling vs (b) quasi-static limits only.
+
+    ``kinematic_scale`` multiplies the robot's velocity/acceleration/jerk limits and ``head_m_s2``
+    replaces the head bound (a what-if in which the contact-load and torque dynamics bind).
+    """
+    import dataclasses
+
     _, problem, plan, path, human = _plan()
     robot = problem.placement.robot
+    if kinematic_scale != 1.0:
+        robot = dataclasses.replace(robot, max_velocity=kinematic_scale * robot.max_velocity,
+                                    max_acceleration=kinematic_scale * robot.max_acceleration, max_jerk=kinematic_scale * robot.max_jerk)
+        print(f"\nwhat-if: robot velocity/acceleration/jerk limits x{kinematic_scale:g}", end="")
+    if head_m_s2 is not None:
+        human = dataclasses.replace(human, head_acceleration_m_s2=head_m_s2)
+        print(f", head bound {head_m_s2:g} m/s^2", end="")
     full = retime(path, robot, human)
     uni = uniform_time_scaling(path, robot, human)
     qs = retime(path, robot, human, RetimeSettings(dynamic=False))
@@ -173,6 +186,12 @@ def compare_posture_adjustment() -> None:
                   f"(margin {c.margin:.4g} {c.unit}, {c.margin / abs(c.limit) * 100:+.1f} %)")
     else:
         print("(b) violates no dynamic limit")
+    for label, r in (("toppra", full), ("(b)", qs)):
+        for prefix in ("contact/", "robot/"):
+            group = [c for c in r.check.checks.values() if c.name.startswith(prefix) and (prefix == "contact/" or c.name.endswith("torque"))]
+            c = min(group, key=lambda c: c.margin / max(abs(c.limit), 1.0))
+            print(f"{label}: tightest {'contact load' if prefix == 'contact/' else 'torque'} {c.name} {c.value:.4g} vs {c.limit:.4g} {c.unit} "
+                  f"(margin {c.margin / abs(c.limit) * 100:+.1f} %) at t = {c.time_s:.3f} s")
 
 
 def bench_ruckig(robot, n_calls: int, repeats: int) -> None:
@@ -227,6 +246,7 @@ def main(argv=None):
         bench_verify(max(3, args.repeats // 3))
     if "compare" in parts:
         compare_posture_adjustment()
+        compare_posture_adjustment(10.0, 50.0)
 
 
 if __name__ == "__main__":
