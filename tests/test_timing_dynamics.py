@@ -304,3 +304,14 @@ def test_verification_limits_use_the_reference_closure(planned):
     query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=np.full(len(q), opt.d_back_m), d_t=np.full(len(q), opt.d_thigh_m), mu=problem.mu)
     np.testing.assert_array_equal(s_ref, ReferenceRecruitment().squeeze_N(problem.human, query, family))
     assert np.all(np.isfinite(s_ref)) and elapsed < 30.0  # vectorized (a per-sample loop would take minutes); bench has the timing
+
+
+def test_torque_failure_at_rest_is_a_status_naming_the_joint(planned):
+    """A hip-pitch drive weaker than the static load (~573 N·m): toppra cannot even hold the path; the status says which joint."""
+    problem, _, path, human = planned
+    robot = problem.placement.robot
+    effort = robot.max_effort.copy()
+    effort[robot.joint_index("hip_pitch")] = 400.0
+    res = retime(path, dataclasses.replace(robot, max_effort=effort), human)
+    assert res.status is RetimeStatus.UNCONTROLLABLE and not res.success and res.trajectory is None
+    assert "robot/torso/hip_pitch/torque at rest" in res.message and np.isnan(res.duration_s)
