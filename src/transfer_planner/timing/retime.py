@@ -23,8 +23,8 @@ fastest ``s(t)`` from rest to rest subject to
   inscribed in the circle: rows ``n_k · a <= a_max cos(pi / M)``. It is conservative: in the worst
   direction toppra may use only ``cos(pi / 16) = 0.981`` of the bound (the dense check uses the norm).
   The head COM is the point the mechanics already accelerates (its neck reaction is
-  ``m_head (a_head - g)``) and lies near the vestibular organs; the vertex would add rotation terms
-  of the neck only.
+  ``m_head (a_head - g)``) and lies near the vestibular organs; the vertex would add the head
+  link's own rotational terms over the further distance to the crown.
 
 Each is switched by a ``RetimeSettings`` field (``torque``, ``head_acceleration``; default on; the
 torque rows need the robot's placement of the patient when a patient is given).
@@ -35,12 +35,14 @@ evaluated at zero rates; inertia enters exactly, through the offset ``L0(q, qd, 
 family (``mechanics.load_family``), which is linear in ``qdd`` and quadratic in ``qd``. So with
 ``qd = p' ṡ`` and ``qdd = p' s̈ + p'' ṡ²`` the loads are exactly affine in ``s̈`` and ``ṡ²``:
 ``c = L0(q, 0, 0) + s(q) v(q)``, ``a = L0(q, 0, p'; g = 0)``, ``b = L0(q, p', p''; g = 0)`` —
-toppra's second-order form, evaluated here vectorized over all gridpoints (no per-gridpoint Python).
+toppra's second-order form, evaluated here vectorized over all gridpoints (the robot's link terms:
+one pinocchio RNEA call per gridpoint and term).
 
 Gridpoints: toppra's *interpolation* discretization (each constraint imposed at both ends of every
 interval with the interval's constant ``s̈``), limits derated by ``RetimeSettings.limit_margin``,
-then a dense re-check between the gridpoints with ``verify.verify_trajectory`` (full limits); where
-it fails the grid is doubled, up to ``max_gridpoints``. toppra's own spline parametrizer overshoots
+then a dense re-check between the gridpoints with ``verify.verify_trajectory`` (every limit at its
+full value, with the dynamic loads, RNEA torques and the exact head-acceleration norm); where a limit
+toppra was given fails there the grid is doubled, up to ``max_gridpoints``. toppra's own spline parametrizer overshoots
 limits, so the time law is the constant-acceleration one (``ParametrizeConstAccel``, reproduced
 vectorized in ``ConstAccelTrajectory``). Failures are a ``RetimeStatus`` with a message naming the
 constraint that cannot hold at rest, never ``None``.
