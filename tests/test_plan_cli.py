@@ -41,7 +41,8 @@ def test_feasible_plan_files(small_run):
     rc, scenario_path, out, doc = small_run
     assert rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["contact_heatmap.png", "path.png", "plan.json", "resolved_scenario.yaml",
-                                                     "snapshots.png"]
+                                                     "snapshots.png", "trajectory.csv", "trajectory_contacts.png",
+                                                     "trajectory_joints.png"]
     for name in ("contact_heatmap.png", "path.png", "snapshots.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
@@ -99,7 +100,8 @@ def test_warm_start_from_plan_file(small_run, tmp_path):
     rc0, _, out0, doc0 = small_run
     changed = _write(tmp_path / "heavier.yaml", SMALL | {"patient": {"mass_kg": 71.4}})
     out = tmp_path / "warm"
-    rc = main(["plan", str(changed), "--out", str(out), "--warm-start", str(out0 / "plan.json"), "--no-baselines", "--no-figures"])
+    rc = main(["plan", str(changed), "--out", str(out), "--warm-start", str(out0 / "plan.json"), "--no-baselines", "--no-figures",
+               "--no-trajectory"])
     doc = json.loads((out / "plan.json").read_text())
     assert rc == 0 and doc["status"] == "feasible"
     assert doc["solver"]["warm"] is True and doc["solver"]["warm_start_file"] == str(out0 / "plan.json")
@@ -108,7 +110,7 @@ def test_warm_start_from_plan_file(small_run, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["plan.json", "resolved_scenario.yaml"]
     # again into the first run's folder without figures: its figures (of another plan) do not stay behind
     rc = main(["plan", str(changed), "--out", str(out0), "--warm-start", str(out0 / "plan.json"), "--no-baselines",
-               "--no-figures"])
+               "--no-figures", "--no-trajectory"])
     assert rc == 0 and sorted(p.name for p in out0.iterdir()) == ["plan.json", "resolved_scenario.yaml"]
 
 

@@ -19,7 +19,7 @@ import sys
 from transfer_planner.errors import InputError
 
 # Sub-command modules, in the order they appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ("forces", "plan", "train", "dataset", "robot", "pressure_fe", "batch")
+COMMAND_MODULES: tuple[str, ...] = ("forces", "plan", "verify", "train", "dataset", "robot", "pressure_fe", "batch")
 
 
 _NUMBER = r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?|inf|nan"

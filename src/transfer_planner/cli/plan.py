@@ -9,10 +9,19 @@ and ``DIR`` gets, only when everything has been computed (staged folder, one ren
 
 * ``plan.json``: the plan and every number behind it (``planning.report``);
 * ``resolved_scenario.yaml``: the scenario with every default filled in;
-* ``path.png``, ``snapshots.png``, ``contact_heatmap.png`` (``planning.plots``).
+* ``path.png``, ``snapshots.png``, ``contact_heatmap.png`` (``planning.plots``);
+* with a robot and a feasible plan (unless ``--no-trajectory``): the executable transfer
+  (``timing.transfer``: six phases joined at rest, jerk-limited, at ``--rate-hz``), verified with
+  ``timing.transfer.verify_transfer`` (robot limits on every sample, the human side with the
+  reference closure on the carried samples): ``trajectory.csv`` (``timing.csvio``; written only
+  when every limit holds), ``trajectory_joints.png`` and ``trajectory_contacts.png``
+  (``timing.plots``), and ``plan.json`` gets a ``trajectory`` section (per-phase and per-segment
+  durations, the verification report, geometry, warnings).
 
-Exit codes: 0 a feasible plan; 3 no plan satisfies every constraint (the least-violating plan is
-written, marked ``"status": "infeasible"``, and the violated and binding groups are named on
+Exit codes: 0 a feasible plan (and, when built, a verified trajectory); 3 no plan satisfies every
+constraint (the least-violating plan is written, marked ``"status": "infeasible"``, and the
+violated and binding groups are named on stdout), or the trajectory fails verification or cannot
+be built (no ``trajectory.csv``; the limit, the joint or contact and the time are named on
 stdout); 2 bad input (one line, nothing written); 1 an operating-system failure.
 """
 
@@ -29,6 +38,8 @@ from transfer_planner.errors import InputError
 
 EXIT_INFEASIBLE = 3
 FIGURES = ("path.png", "snapshots.png", "contact_heatmap.png")
+TRAJECTORY_FIGURES = ("trajectory_joints.png", "trajectory_contacts.png")
+TRAJECTORY_FILE = "trajectory.csv"
 
 
 def register(subparsers) -> None:
@@ -43,6 +54,10 @@ def register(subparsers) -> None:
     p.add_argument("--starts", type=_int_arg, metavar="N", help="deterministic IPOPT cold starts, 1-64 (default solver.n_starts)")
     p.add_argument("--no-baselines", action="store_true", help="skip the textbook and friction-ratio baselines (faster re-planning)")
     p.add_argument("--no-figures", action="store_true", help="write plan.json and resolved_scenario.yaml only")
+    p.add_argument("--no-trajectory", action="store_true", help="skip the time-parameterized transfer (trajectory.csv and its "
+                                                                "figures): faster re-planning")
+    p.add_argument("--rate-hz", type=float, metavar="HZ", help="control rate of trajectory.csv, 10-2000 Hz (default "
+                                                                 "trajectory.rate_Hz of the scenario, 100)")
     p.add_argument("--json", action="store_true", help="print plan.json to stdout instead of the summary")
     p.set_defaults(func=run)
 
@@ -149,6 +164,8 @@ def run(args: argparse.Namespace) -> int:
     from transfer_planner.scenario import Scenario
 
     _check_range("--knots", args.knots, 3, 200)
+    if args.rate_hz is not None and not (math.isfinite(args.rate_hz) and 10.0 <= args.rate_hz <= 2000.0):
+        raise InputError("--rate-hz", args.rate_hz, "must be a number in [10, 2000] Hz")
     _check_range("--starts", args.starts, 1, 64)
     scenario = Scenario.from_yaml(args.scenario)
     out = OutputDir.check(args.out)  # a real write, before any expensive work
@@ -173,11 +190,29 @@ def run(args: argparse.Namespace) -> int:
                     heatmap_cells=0 if args.no_figures else 41)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
+    transfer = _build_trajectory(args, scenario, problem, run_)
+    if transfer.written:
+        files.append(TRAJECTORY_FILE)
+    if transfer.trajectory is not None and not args.no_figures:
+        figures += list(TRAJECTORY_FIGURES)
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
-                           figures=figures, timings=run_.timings_s, warm_start_file=args.warm_start)
+                           figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start)
+    payload["trajectory"] = transfer.payload
     with out.staged() as stage:
+        if transfer.trajectory is not None:
+            from transfer_planner.timing import plots as tplots
+            from transfer_planner.timing.csvio import write_trajectory
+
+            if transfer.written:
+                write_trajectory(stage / TRAJECTORY_FILE, transfer.trajectory, problem.placement.robot)
+            if not args.no_figures:
+                rejected = not transfer.written
+                tplots.joints_figure(stage / "trajectory_joints.png", transfer.trajectory, problem.placement.robot, rejected=rejected)
+                tplots.contacts_figure(stage / "trajectory_contacts.png", transfer.trajectory, transfer.human, rejected=rejected)
+        # report.html (engineer D, wired in by the lead): from transfer.trajectory, transfer.report
+        # (VerificationReport) and payload, written here into the stage like the other files.
         if figures:
             from transfer_planner.planning import plots
 
@@ -187,10 +222,84 @@ def run(args: argparse.Namespace) -> int:
                                  limit_kPa=problem.pressure_limit_Pa["back"] / 1e3, feasible=run_.feasible)
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
-    for name in set(FIGURES) - set(figures):  # a previous run's figures in the same folder would not match this plan
+    stale = (set(FIGURES) | set(TRAJECTORY_FIGURES) | {TRAJECTORY_FILE}) - set(figures) - set(files)
+    for name in stale:  # a previous run's files in the same folder would not match this plan
         (out.path / name).unlink(missing_ok=True)
     if args.json:
         print(json.dumps(payload, indent=2))
     else:
-        print(_summary(run_, str(args.scenario), out.path, files + figures))
-    return 0 if run_.feasible else EXIT_INFEASIBLE
+        summary = _summary(run_, str(args.scenario), out.path, files + figures)
+        head, _, written = summary.rpartition("\n")
+        print("\n".join([head, *transfer.lines, written]) if transfer.lines else summary)
+    return 0 if run_.feasible and transfer.ok else EXIT_INFEASIBLE
+
+
+@dataclasses.dataclass(frozen=True)
+class _TransferOutcome:
+    """What ``plan`` did about the trajectory: the payload section, summary lines, files to write."""
+
+    ok: bool
+    written: bool
+    payload: dict
+    lines: tuple
+    trajectory: Any = None
+    report: Any = None
+    human: Any = None
+    timings_s: dict = dataclasses.field(default_factory=dict)
+
+
+def _build_trajectory(args, scenario, problem, run_) -> _TransferOutcome:
+    """Build, verify and describe the transfer trajectory (or say why not)."""
+    import time
+
+    if args.no_trajectory:
+        return _TransferOutcome(True, False, {"status": "skipped", "reason": "--no-trajectory"}, ())
+    if not problem.with_robot:
+        return _TransferOutcome(True, False, {"status": "skipped", "reason": "no robot (robot: null)"}, ())
+    if not run_.feasible:
+        return _TransferOutcome(True, False, {"status": "skipped", "reason": "the plan is infeasible"},
+                                ("trajectory skipped: the plan is infeasible",))
+    from transfer_planner.cli.verify import describe_violations, report_dict
+    from transfer_planner.timing.limits import verification_limits
+    from transfer_planner.timing.transfer import Chair, build_transfer, verify_transfer
+
+    o = run_.result.optimum
+    human = verification_limits(problem, o.d_back_m, o.d_thigh_m, scenario.limits.head_acceleration_m_s2)
+    settings = _transfer_settings(scenario, args)
+    t0 = time.perf_counter()
+    result = build_transfer(problem, o, human, Chair.from_scenario(scenario), settings)
+    timings = {"trajectory_build": time.perf_counter() - t0}
+    payload = result.to_dict()
+    lines = [f"warning   {w}" for w in result.warnings]
+    if not result.success:
+        payload["status"] = "failed"
+        lines.insert(0, f"trajectory FAILED ({result.status.value}): {result.message}; no trajectory.csv written")
+        return _TransferOutcome(False, False, payload, tuple(lines), timings_s=timings)
+    t0 = time.perf_counter()
+    report = verify_transfer(result.trajectory, problem.placement.robot, human)
+    timings["trajectory_verify"] = time.perf_counter() - t0
+    payload["verification"] = report_dict(report)
+    tr = result.trajectory
+    phases = ", ".join(f"{k} {v:.2f}" for k, v in tr.phase_durations_s().items())
+    if report.success:
+        payload["status"] = "verified"
+        lines.insert(0, f"trajectory {tr.duration_s:.2f} s at {tr.rate_Hz:g} Hz, verified: {report.message}")
+    else:
+        payload["status"] = "rejected"
+        lines.insert(0, f"trajectory REJECTED (not written): {report.message}")
+        lines[1:1] = describe_violations(report)
+    lines.insert(1, f"phases    {phases} s")
+    tk = result.tracking
+    if tk is not None:
+        lines.insert(2, f"posture   toppra reference {tk.reference_duration_s:.3f} s, jerk-limited {tk.duration_s:.3f} s; path deviation "
+                        f"{tk.path_deviation_rad:.2g} rad, lag {tk.max_joint_lag_rad:.3f} rad behind the reference")
+    return _TransferOutcome(report.success, report.success, payload, tuple(lines), tr, report, human, timings)
+
+
+def _transfer_settings(scenario, args):
+    from transfer_planner.timing.transfer import TransferSettings
+
+    spec = getattr(scenario, "trajectory", None)
+    rate = args.rate_hz if args.rate_hz is not None else (spec.rate_Hz if spec is not None else 100.0)
+    hold = spec.hold_s if spec is not None else 1.0
+    return TransferSettings(rate_Hz=float(rate), hold_s=float(hold))

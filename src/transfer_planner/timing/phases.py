@@ -1,0 +1,422 @@
+"""The poses and the jerk-limited motions of the six transfer phases (``timing.transfer`` joins them).
+
+Poses (support-pose IK, ``robot.ik.solve_pad_ik``: both forearms horizontal along world ``+x``, the
+pad axis at contact ``+ R n``; the base joints are given, the IK moves torso and arms):
+
+* **lying** — the patient at the plan's start posture, lowered from the plan's knot 0 until the
+  lower forearm's lowest point is at ``bed + clearance`` (the planner's own ``bed/clearance`` row:
+  the lowest the planner lets a forearm go). The mattress under the patient is taken as
+  compliant (the forearms press into it; its forces are not modelled), so this is where the
+  patient rests on the bed with the forearms under them, unloaded;
+* **pre-insertion** — the insertion arm configuration with the base moved back along world ``-x``
+  (the forearm axis) until each forearm's tip is ``insertion_gap_m`` in front of the body
+  (``contact length`` of its region, centred on the patient plane); **start** — the robot's comfort
+  configuration (side file) at that base pose;
+* **knot 0 / carry** — the plan's first and last robot knots (``PlanOptimum.q_robot``);
+* **chair** — the carry configuration with the base translated so that the hip is above the seat's
+  hip position (``chair.hip_robot_m``); **seated** — lowered until the lower forearm's lowest point
+  is at ``seat + clearance`` (the chair mirror of the bed rule), or as low as the arms reach (found
+  by bisection with the IK; the gap left is reported, never hidden).
+
+Motions, each sampled every ``dt`` from its start and padded at rest to a whole number of samples:
+
+* ``line_motion``: a straight line in joint space, robot and patient coordinates together,
+  ``q(t) = q_a + σ(t) (q_b - q_a)`` with ``σ`` a 1-DoF ruckig rest-to-rest profile whose limits are
+  the tightest joint's ``v_j/|Δq_j|``, ``a_j/|Δq_j|``, ``j_j/|Δq_j|`` (so every joint's velocity,
+  acceleration and jerk is within its limit exactly; equivalent to ruckig's phase synchronization).
+  ``scale < 1`` slows it as a time scaling (``v·scale``, ``a·scale²``, ``j·scale³``);
+* ``fir_time_law``: the posture adjustment (and the lift-off and set-down paths through support
+  poses) made jerk-limited. toppra gives the time-optimal reference ``s_ref(t)`` along the path
+  (derated: ``RetimeSettings`` velocity/acceleration scales and ``limit_margin`` leave head-room).
+  Its path acceleration is piecewise constant (infinite jerk at every gridpoint); averaging
+  ``s_ref`` over a moving window of ``tau`` seconds (an FIR filter, exact in closed form) bounds
+  the path jerk by ``max |Δs̈| / tau``, keeps ``ṡ`` and ``s̈`` within the reference's range and
+  ends exactly at rest at ``s = 1``, ``tau`` later. The robot and the patient stay on the planned
+  path (``q = p(s)``): the joint-space path deviation is zero by construction (measured
+  independently, ``path_distance``); what smoothing costs is a time lag behind the reference,
+  reported in ``s`` and as the joint distance to the reference at the same time. Online ruckig
+  tracking of the reference in ``s`` (target: the reference state one cycle or a horizon ahead)
+  was tried first: with a moving target each cycle's time-optimal re-plan moved backwards at the
+  start and overshot ``s = 1`` by 0.2 while catching up, so it is not used.
+
+Every carried motion is verified with the full limits (``timing.verify``: robot and human side)
+and slowed (``scale`` or the tracker's derating) until it passes — verified, not guessed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Callable, Mapping
+
+import numpy as np
+
+from transfer_planner.planning.geometry import contact_geometry
+from transfer_planner.robot.ik import IKSettings, SupportIKResult, solve_pad_ik
+from transfer_planner.robot.kinematics import frame_poses
+from transfer_planner.robot.model import SIDES
+from transfer_planner.timing.limits import HumanLimits, PathLayout
+from transfer_planner.timing.segments import JerkLimits, SegmentPlanner
+
+_EPS = 1e-12
+_NEAR = "_near"
+"""Name of the temporary configuration the continuation IK stays close to."""
+
+
+# ---------------------------------------------------------------------------------------------
+# sampled pieces
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Piece:
+    """One motion sampled every ``dt`` from its start (``n`` samples, the last at rest).
+
+    Attributes
+    ----------
+    q, qd, qdd : ndarray, shape (n, dof)
+        ``PathLayout`` order (robot joints, then the patient's 6), SI.
+    duration_s : float
+        The motion's own duration (``<= (n - 1) dt``; the rest is a hold at the end state).
+    info : Mapping
+        What the motion used (limits scale, verification attempts, ...), JSON-ready.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    duration_s: float
+    info: Mapping = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def n(self) -> int:
+        return int(self.q.shape[0])
+
+
+def rest_piece(state, n: int, info=None) -> Piece:
+    """``n`` samples at rest at ``state`` (dof,)."""
+    q = np.repeat(np.asarray(state, float)[None], max(int(n), 1), 0)
+    return Piece(q, np.zeros_like(q), np.zeros_like(q), 0.0, MappingProxyType(dict(info or {})))
+
+
+@dataclass(frozen=True, slots=True)
+class MotionFailure:
+    """Why a motion could not be built (``name``: the segment; ``reason``: one line)."""
+
+    name: str
+    reason: str
+
+
+def line_motion(q_a, q_b, layout: PathLayout, limits: JerkLimits, dt: float, scale: float = 1.0) -> Piece | MotionFailure:
+    """Straight line from rest at ``q_a`` to rest at ``q_b`` (module docstring), shape (dof,) each."""
+    q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
+    delta = q_b - q_a
+    rob = np.abs(delta[layout.robot])
+    moving = rob > _EPS
+    if not np.any(moving):
+        if np.any(np.abs(delta) > _EPS):
+            return MotionFailure("line", "the patient would move without the robot")
+        return rest_piece(q_a, 1, {"scale": scale})
+    v = float(np.min(limits.max_velocity[moving] / rob[moving])) * scale
+    a = float(np.min(limits.max_acceleration[moving] / rob[moving])) * scale**2
+    j = float(np.min(limits.max_jerk[moving] / rob[moving])) * scale**3
+    res = SegmentPlanner(JerkLimits(np.array([v]), np.array([a]), np.array([j]))).move([0.0], [1.0])
+    if not res.success:
+        return MotionFailure("line", res.message)
+    T = res.duration_s
+    n = int(math.ceil(T / dt - 1e-9)) + 1
+    t = np.minimum(np.arange(n) * dt, T)
+    sg, sd, sdd = (x[:, 0] for x in res.trajectory.state(t))
+    sg[-1], sd[-1], sdd[-1] = 1.0, 0.0, 0.0
+    return Piece(q_a + sg[:, None] * delta, sd[:, None] * delta, sdd[:, None] * delta, T,
+                 MappingProxyType({"scale": float(scale), "duration_s": float(T)}))
+
+
+def derated(build: Callable[[float], Piece | MotionFailure], check: Callable[[Piece], object], *,
+            factor: float, max_steps: int) -> tuple[Piece | MotionFailure, object | None]:
+    """``build(scale)`` with ``scale = 1, factor, factor², ...`` until ``check(piece).success``.
+
+    Returns the first passing piece (its ``info`` gains ``scale`` and ``derate_steps``) and its
+    report, or a ``MotionFailure`` naming the last violation.
+    """
+    scale, report = 1.0, None
+    for step in range(max_steps):
+        piece = build(scale)
+        if isinstance(piece, MotionFailure):
+            return piece, None
+        report = check(piece)
+        if report.success:
+            info = dict(piece.info, scale=float(scale), derate_steps=step)
+            return Piece(piece.q, piece.qd, piece.qdd, piece.duration_s, MappingProxyType(info)), report
+        scale *= factor
+    return MotionFailure("derate", f"still violated at {scale / factor:.3g} of the limits: {report.message}"), report
+
+
+# ---------------------------------------------------------------------------------------------
+# path tracking (posture adjustment)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class TrackingReport:
+    """How the jerk-limited tracker followed the toppra reference.
+
+    Attributes
+    ----------
+    reference_duration_s, duration_s : float
+        toppra reference and tracked durations, s.
+    max_lag_s : float
+        Largest ``|s_track(t) - s_ref(t)|`` over the motion, in units of the path parameter ``s ∈ [0, 1]``.
+    max_joint_lag_rad : float
+        Largest robot-joint distance ``max_j |q_j(s_track(t)) - q_j(s_ref(t))|`` (rad or m): the
+        time lag seen in joint space at the same time.
+    path_deviation_rad : float
+        Largest robot-joint distance of the tracked motion from the planned path (0 by construction).
+    """
+
+    reference_duration_s: float
+    duration_s: float
+    max_lag_s: float
+    max_joint_lag_rad: float
+    path_deviation_rad: float
+
+    def to_dict(self) -> dict:
+        return {k: float(getattr(self, k)) for k in self.__slots__}
+
+
+def smoothing_window(reference, robot, *, jerk_scale: float = 1.0) -> float:
+    """A first moving-average window ``tau`` (s) for ``fir_time_law``: the term ``p'_j s⃛`` of each
+    robot joint's jerk within ``jerk_scale`` of its limit (``|s⃛| <= max |Δs̈| / tau``). The other
+    jerk terms (``3 p'' ṡ s̈ + p''' ṡ³``) are left to the verification, which widens the window."""
+    path = reference.path
+    rb = path.layout.robot
+    dp = np.max(np.abs(path(np.linspace(0.0, 1.0, 401), 1)[:, rb]), axis=0)
+    jump = 2.0 * float(np.max(np.abs(reference.sdd), initial=0.0))
+    return float(np.clip(np.max(dp * jump / (jerk_scale * robot.max_jerk)), 0.05, 5.0))
+
+
+def fir_time_law(reference, tau: float, dt: float):
+    """The reference's ``s(t)`` averaged over a moving window of ``tau`` s: ``s_f(t) = (1/tau) ∫_{t-tau}^t s_ref``.
+
+    ``reference``: ``retime.ConstAccelTrajectory`` (``s`` piecewise quadratic in ``t``, rest to rest).
+    Exact, from the closed-form integral of ``s_ref``: ``ṡ_f = (s_ref(t) - s_ref(t - tau)) / tau``,
+    ``s̈_f = (ṡ_ref(t) - ṡ_ref(t - tau)) / tau``; the jerk ``(s̈_ref(t) - s̈_ref(t - tau)) / tau`` is
+    bounded by the largest change of ``s̈_ref`` over ``tau``. Starts at rest at 0, ends at rest at 1
+    at ``T + tau``; ``ṡ_f`` and ``s̈_f`` are window averages of the reference's, so never larger than
+    its largest values. Returns ``(s, ṡ, s̈)`` sampled every ``dt`` from 0 to the first sample at or
+    after ``T + tau``.
+    """
+    tg, sg, vg, ug = reference.t_grid, reference.gridpoints, reference.sd, reference.sdd
+    T = float(tg[-1])
+    dtg = np.diff(tg)
+    I = np.concatenate([[0.0], np.cumsum(sg[:-1] * dtg + vg[:-1] * dtg**2 / 2 + ug * dtg**3 / 6)])
+
+    def integral(t):
+        i = np.clip(np.searchsorted(tg, t, side="right") - 1, 0, ug.size - 1)
+        d = np.clip(t, 0.0, T) - tg[i]
+        inside = I[i] + sg[i] * d + vg[i] * d**2 / 2 + ug[i] * d**3 / 6
+        return np.where(t <= 0.0, 0.0, np.where(t >= T, I[-1] + (t - T) * sg[-1], inside))
+
+    def state(t):
+        s, v, a = reference.path_state(np.clip(t, 0.0, T))
+        before, after = t < 0.0, t > T
+        return (np.where(before, 0.0, np.where(after, sg[-1], s)), np.where(before | after, 0.0, v),
+                np.where(before | after, 0.0, a))
+
+    n = int(math.ceil((T + tau) / dt - 1e-9)) + 1
+    t = np.arange(n) * dt
+    s_f = (integral(t) - integral(t - tau)) / tau
+    (s1, v1, _), (s0, v0, _) = state(t), state(t - tau)
+    sd_f, sdd_f = (s1 - s0) / tau, (v1 - v0) / tau
+    s_f[-1], sd_f[-1], sdd_f[-1] = 1.0, 0.0, 0.0
+    return s_f, sd_f, sdd_f
+
+
+def path_distance(path, q_robot, n: int = 4001) -> float:
+    """Largest distance (max-norm over the robot joints, rad or m) of samples ``q_robot`` (n, n_robot)
+    from the path's robot block, measured against the polyline through ``n`` path points."""
+    rb = path.layout.robot
+    P = path(np.linspace(0.0, 1.0, n), 0)[:, rb]
+    worst = 0.0
+    for x in np.atleast_2d(q_robot):
+        k = int(np.argmin(np.max(np.abs(P - x), axis=1)))
+        best = np.inf
+        for a, b in ((max(k - 1, 0), k), (k, min(k + 1, n - 1))):
+            seg = P[b] - P[a]
+            L = float(seg @ seg)
+            u = 0.0 if L == 0 else float(np.clip((x - P[a]) @ seg / L, 0.0, 1.0))
+            best = min(best, float(np.max(np.abs(P[a] + u * seg - x))))
+        worst = max(worst, best)
+    return worst
+
+
+def path_piece(reference, s, sd, sdd, dt: float) -> tuple[Piece, TrackingReport]:
+    """Robot + patient samples ``q = p(s)``, ``qd = p' ṡ``, ``qdd = p'' ṡ² + p' s̈`` and the tracking report."""
+    path = reference.path
+    sc = np.clip(s, 0.0, 1.0)
+    p, dp, ddp = path(sc, 0), path(sc, 1), path(sc, 2)
+    q, qd, qdd = p, dp * sd[:, None], ddp * sd[:, None] ** 2 + dp * sdd[:, None]
+    qd[-1], qdd[-1] = 0.0, 0.0
+    t = np.arange(s.size) * dt
+    s_ref = reference.path_state(t)[0]
+    rb = path.layout.robot
+    joint_lag = float(np.max(np.abs(path(s_ref, 0)[:, rb] - p[:, rb]), initial=0.0))
+    report = TrackingReport(reference_duration_s=float(reference.duration), duration_s=float(t[-1]),
+                            max_lag_s=float(np.max(np.abs(s_ref - sc))), max_joint_lag_rad=joint_lag,
+                            path_deviation_rad=path_distance(path, q[:, rb]))
+    return Piece(q, qd, qdd, float(t[-1])), report
+
+
+# ---------------------------------------------------------------------------------------------
+# poses
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class PatientFrame:
+    """Where the patient plane is: the plan's placement, translated by ``offset_m`` (world, (3,), m)."""
+
+    placement: object
+    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def to_world(self, x, z) -> np.ndarray:
+        return self.placement.to_world(x, z) + np.asarray(self.offset_m)
+
+
+def pad_targets(human: HumanLimits, robot, frame: PatientFrame, qh) -> dict:
+    """Per robot side: ``(contact (3,), outward normal (3,), pad-axis target (3,))`` in the world, m.
+
+    ``qh``: the patient's ``[x_hip, z_hip, phi3, phi1, phi2, phi4]`` (6,).
+    """
+    pl = frame.placement
+    g = contact_geometry(human.human, qh[2], qh[3], qh[0], qh[1], human.d_back_m, human.d_thigh_m)
+    out = {}
+    for side, region in ((pl.back_side, "back"), (pl.thigh_side, "thigh")):
+        (cx, cz), (nx, nz) = g[region]
+        c = frame.to_world(cx, cz)
+        n = np.array([0.0, pl.head_side * nx, nz])
+        out[side] = (c, n, c + robot.pads[side].radius_m * n)
+    return out
+
+
+def pad_offsets(human: HumanLimits, robot, frame: PatientFrame, q_robot, qh) -> np.ndarray:
+    """Distance of each pad axis from its target across the forearm (m), shape (n, 2) (left, right).
+
+    ``q_robot`` (n, n_dof), ``qh`` (n, 6). Along the forearm (world ``x``) the contact may lie
+    anywhere on the pad, so only the ``y, z`` offset counts.
+    """
+    q_robot, qh = np.atleast_2d(q_robot), np.atleast_2d(qh)
+    poses = frame_poses(robot, q_robot, [robot.pads[s].frame for s in SIDES])
+    out = np.empty((q_robot.shape[0], 2))
+    for k in range(q_robot.shape[0]):
+        t = pad_targets(human, robot, frame, qh[k])
+        for i, s in enumerate(SIDES):
+            p = np.atleast_2d(poses[robot.pads[s].frame][0])[k]
+            out[k, i] = math.hypot(p[1] - t[s][2][1], p[2] - t[s][2][2])
+    return out
+
+
+def lowest_pad_point(human: HumanLimits, robot, frame: PatientFrame, qh) -> float:
+    """Lowest point of the two forearm pads (world ``z``, m) when they support the patient at ``qh``."""
+    t = pad_targets(human, robot, frame, qh)
+    return min(t[s][2][2] - robot.pads[s].radius_m for s in SIDES)
+
+
+def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds=(), diagnose: bool = True,
+               n_starts: int = 8, local: bool = False) -> SupportIKResult:
+    """Torso and arm joints putting both pads under the patient at ``qh``; base (and wrists) from ``q_base``.
+
+    ``local``: the redundancy criterion is the distance to ``q_base`` (instead of the comfortable
+    configuration) and ``q_base`` the only start: the solution nearest to it (continuation).
+
+    The forearms are aligned with the base's ``x`` axis (``solve_pad_ik``), which is world ``x``
+    (the planner's forearm direction) when the base yaw is 0; with a yawed base the world normals
+    are not perpendicular to the forearm and ``solve_pad_ik`` refuses them (``InputError``).
+    """
+    t = pad_targets(human, robot, frame, qh)
+    pl = frame.placement
+    labels = {pl.back_side: "back", pl.thigh_side: "thigh"}
+    settings = IKSettings(diagnose=diagnose, pad_margin_m=pl.pad_margin_m, n_starts=n_starts)
+    if local:  # redundancy criterion: distance to q_base, the only start (continuation along a motion)
+        near = MappingProxyType({**robot.configurations, _NEAR: np.asarray(q_base, float)})
+        robot = dataclasses.replace(robot, configurations=near)
+        settings = IKSettings(diagnose=diagnose, pad_margin_m=pl.pad_margin_m, n_starts=1, comfort=_NEAR)
+    # solve_pad_ik takes the supports in the robot (base_link) frame of q_base's base pose
+    p_b, R_b = frame_poses(robot, np.asarray(q_base, float), [robot.base_frame])[robot.base_frame]
+    supports = {s: R_b.T @ (t[s][0] - p_b) for s in SIDES}
+    normals = {s: R_b.T @ t[s][1] for s in SIDES}
+    return solve_pad_ik(robot, supports, labels=labels, normals_robot=normals,
+                        q_start=q_base, seeds=seeds,
+                        settings=settings)
+
+
+def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: float = 0.02, tol_m: float = 0.002,
+                 max_joint_step: float = 0.5):
+    """Support poses lowering the patient from ``qh_top`` (robot at ``q_top``) by up to ``drop_m`` (m).
+
+    Continuation: each pose is solved from the previous one only (one IK branch, so the joint path
+    between them is short and smooth; a solution moving a joint by more than ``max_joint_step``
+    (rad or m) per ``step_m`` is another branch and counts as a failure), in steps of at most ``step_m`` (at least three steps). A
+    failed step is skipped when one of the next two succeeds (the solver's local minima are
+    sporadic); after three failures in a row, or a failure at the full drop, the largest reachable
+    drop is found by bisection to ``tol_m`` below the first failure.
+
+    Returns
+    -------
+    drops : ndarray, shape (K,)
+        From 0 (the top, ``q_top`` itself) to the reached drop, m.
+    q : ndarray, shape (K, n_dof)
+    qh : ndarray, shape (K, 6)
+    message : str
+        Why the full drop was not reached ("" when it was).
+    """
+    drop_m = max(float(drop_m), 0.0)
+    qh_top = np.asarray(qh_top, float)
+
+    def lowered(d):
+        qh = qh_top.copy()
+        qh[1] -= d
+        return qh
+
+    drops, qs, message = [0.0], [np.asarray(q_top, float)], ""
+
+    def step(d):
+        """IK seeded with the previous pose, else the local IK from it; a solution that jumps is a miss."""
+        limit = max_joint_step * max(1.0, (d - drops[-1]) / step_m)
+        r = None
+        for local in (False, True):
+            r = support_ik(human, robot, frame, lowered(d), q_top if not local else qs[-1], seeds=[qs[-1]], diagnose=False,
+                           local=local)
+            jump = float(np.max(np.abs(r.q - qs[-1])))
+            if r.success and jump <= limit:
+                return r
+            if r.success:
+                r = dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
+        return r
+
+    if drop_m > 1e-6:
+        n = max(3, int(math.ceil(drop_m / step_m)))
+        misses = []  # drops that failed since the last success (the IK's local minima are sporadic)
+        for d in np.linspace(0.0, drop_m, n + 1)[1:]:
+            r = step(d)
+            if r.success:
+                drops.append(float(d)), qs.append(r.q)
+                misses = []
+                continue
+            misses.append((float(d), r.message))
+            if len(misses) < 3:
+                continue
+            break
+        if misses:
+            lo, hi, message = drops[-1], misses[0][0], misses[0][1]
+            while hi - lo > tol_m:
+                mid = 0.5 * (lo + hi)
+                r = step(mid)
+                if r.success:
+                    lo = mid
+                    drops.append(mid), qs.append(r.q)
+                else:
+                    hi = mid
+    return np.asarray(drops), np.asarray(qs), np.asarray([lowered(d) for d in drops]), message

@@ -1,0 +1,721 @@
+"""The whole transfer as one trajectory at the control rate: six phases joined at rest.
+
+``build_transfer(problem, optimum, human, chair, settings)`` → ``TransferResult`` with a
+``TransferTrajectory``. Phases and their segments (``timing.phases`` has the poses and motions):
+
+=====================  ====================  =======  ===============================================
+phase                  segment               carried  motion
+=====================  ====================  =======  ===============================================
+initial_preparation    approach              no       comfort configuration → pre-insertion pose
+                                                      (forearms beside the lying patient), joint line
+arm_contact            insertion             no       forearms slid along their axes under the
+                                                      patient (base along world +x)
+stabilizing_hold       lift_off              yes      patient raised from the bed to the plan's knot 0
+                                                      (joint line, robot and patient together)
+stabilizing_hold       hold                  yes      at rest for ``hold_s``
+posture_adjustment     posture_adjustment    yes      the plan's path, toppra reference tracked by
+                                                      online ruckig in the path parameter
+steady_movement        base_travel           yes      base translation bed → chair in the carry posture
+                                                      (acceleration from ``base_travel.base_travel_limits``)
+precise_placement      set_down              yes      lowered onto the seat (joint line)
+precise_placement      retreat               no       forearms slid out (base along world -x)
+=====================  ====================  =======  ===============================================
+
+Every segment starts and ends at rest. Carried segments are verified with the full limits
+(``verify_transfer``: robot limits on every sample, the human side on the carried samples with the
+given ``HumanLimits`` — the reference closure in ``plan``) and slowed until they pass. The base
+travel's direction is checked against the patient plane: the in-plane part is modelled (sagittal
+mechanics with the base acceleration as D'Alembert load), a part perpendicular to it (world ``x``)
+is not (no out-of-plane loads in the model): its length is reported in ``TransferResult.geometry``
+and as a warning. ``safe_stop_from(trajectory, t, robot)``: the fastest jerk-limited stop from the
+state at ``t``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from transfer_planner.errors import InputError
+from transfer_planner.human.posture import posture_to_q
+from transfer_planner.timing.limits import REGIONS, HumanLimits, PathLayout
+from transfer_planner.timing.phases import (
+    MotionFailure,
+    PatientFrame,
+    Piece,
+    TrackingReport,
+    derated,
+    line_motion,
+    lowest_pad_point,
+    pad_offsets,
+    path_piece,
+    rest_piece,
+    support_path,
+    fir_time_law,
+    smoothing_window,
+)
+from transfer_planner.timing.segments import JerkLimits, SegmentPlanner, SegmentResult
+from transfer_planner.timing.trajectory import SampledTrajectory
+from transfer_planner.timing.verify import LimitCheck, VerificationReport, VerifyStatus, verify_samples
+
+PHASES = ("initial_preparation", "arm_contact", "stabilizing_hold", "posture_adjustment", "steady_movement",
+          "precise_placement")
+SEGMENTS = (("approach", "initial_preparation", False), ("insertion", "arm_contact", False),
+            ("lift_off", "stabilizing_hold", True), ("hold", "stabilizing_hold", True),
+            ("posture_adjustment", "posture_adjustment", True), ("base_travel", "steady_movement", True),
+            ("set_down", "precise_placement", True), ("retreat", "precise_placement", False))
+"""``(segment, phase, carried)`` in order."""
+
+
+# ---------------------------------------------------------------------------------------------
+# the trajectory
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Segment:
+    """One named motion of the transfer: ``[t_start_s, t_end_s]`` (s), its phase, carried or not."""
+
+    name: str
+    phase: str
+    t_start_s: float
+    t_end_s: float
+    carried: bool
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end_s - self.t_start_s
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TransferTrajectory:
+    """The transfer sampled at the control rate.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+        ``k / rate_Hz``, s.
+    q, qd, qdd : ndarray, shape (n, dof)
+        ``layout`` order: robot joints (``robot.joint_names``, rad or m), then the patient's
+        ``[x_hip, z_hip, phi3, phi1, phi2, phi4]`` (m, rad) in the plan's patient plane.
+    layout : PathLayout
+        ``with_human=True``.
+    segments : tuple of Segment
+        In time order, contiguous: one segment's ``t_end_s`` is the next one's ``t_start_s``.
+    carried : ndarray, shape (n,), bool
+        The patient rides on the pads (human-side limits apply).
+    rate_Hz : float
+    d_back_m, d_thigh_m : float
+        The plan's contacts (from the hip along the upper body / thigh), m; ``nan`` if unknown.
+    plane_offset_m : ndarray, shape (n, 3)
+        World translation of the patient plane from the plan's (the base travel's out-of-plane
+        part), m; zeros when the travel lies in the plane.
+
+    A sample on a boundary between two segments belongs to the later one (``segment_index``).
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    layout: PathLayout
+    segments: tuple
+    carried: np.ndarray
+    rate_Hz: float
+    d_back_m: float = math.nan
+    d_thigh_m: float = math.nan
+    plane_offset_m: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = self.t_s.shape[0]
+        for name in ("q", "qd", "qdd"):
+            a = getattr(self, name)
+            if a.shape != (n, self.layout.dof):
+                raise InputError(f"trajectory.{name}", a.shape, f"expected ({n}, {self.layout.dof})")
+        if self.carried.shape != (n,):
+            raise InputError("trajectory.carried", self.carried.shape, f"expected ({n},)")
+        if not (math.isfinite(self.rate_Hz) and self.rate_Hz > 0):
+            raise InputError("trajectory.rate_Hz", self.rate_Hz, "must be a finite number > 0")
+        if self.plane_offset_m is None:
+            object.__setattr__(self, "plane_offset_m", np.zeros((n, 3)))
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1]) if self.t_s.size else 0.0
+
+    @property
+    def n(self) -> int:
+        return int(self.t_s.shape[0])
+
+    def phase_durations_s(self) -> dict[str, float]:
+        """Duration of each phase in ``PHASES`` order (0 for a phase with no segment), s."""
+        out = {p: 0.0 for p in PHASES}
+        for s in self.segments:
+            out[s.phase] = out.get(s.phase, 0.0) + s.duration_s
+        return out
+
+    def segment_durations_s(self) -> dict[str, float]:
+        return {s.name: s.duration_s for s in self.segments}
+
+    def segment_index(self) -> np.ndarray:
+        """Index into ``segments`` of every sample, shape (n,) (boundary samples: the later segment)."""
+        starts = np.array([s.t_start_s for s in self.segments])
+        return np.clip(np.searchsorted(starts, self.t_s + 0.25 / self.rate_Hz, side="right") - 1, 0, len(self.segments) - 1)
+
+    def segment_of(self, i: int) -> Segment:
+        """The segment of sample ``i``."""
+        if not -self.n <= i < self.n:
+            raise InputError("sample", i, f"expected an index in [0, {self.n - 1}]")
+        return self.segments[int(self.segment_index()[i])]
+
+    def samples(self, mask=None) -> SampledTrajectory:
+        """``SampledTrajectory`` of all samples (or of ``mask``, a boolean (n,) array)."""
+        m = slice(None) if mask is None else np.asarray(mask, bool)
+        return SampledTrajectory(t=self.t_s[m], position=self.q[m], velocity=self.qd[m], acceleration=self.qdd[m])
+
+
+# ---------------------------------------------------------------------------------------------
+# settings, inputs, results
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Chair:
+    """Where the patient is set down: seat surface height and the hip's ``(x, y)`` on it (world, m)."""
+
+    seat_height_m: float
+    hip_xy_m: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.seat_height_m) and 0.0 < self.seat_height_m < 3.0):
+            raise InputError("chair.seat_height_m", self.seat_height_m, "must be in (0, 3) m")
+        xy = tuple(float(v) for v in self.hip_xy_m)
+        if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
+            raise InputError("chair.hip_robot_m", self.hip_xy_m, "expected 2 finite numbers (x, y), m")
+        object.__setattr__(self, "hip_xy_m", xy)
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "Chair":
+        return cls(float(scenario.chair.seat_height_m), tuple(scenario.chair.hip_robot_m))
+
+
+@dataclass(frozen=True, slots=True)
+class TransferSettings:
+    """How the transfer trajectory is built.
+
+    Attributes
+    ----------
+    rate_Hz : float
+        Control rate, Hz (samples ``1 / rate_Hz`` apart), in [10, 2000].
+    hold_s : float
+        Stabilizing hold after the lift-off, s (time for the patient to settle on the pads and
+        for the controller to confirm the load before the posture changes; a documented choice,
+        not a measured figure), in [0, 60].
+    insertion_gap_m : float
+        Before insertion each forearm's tip is this far in front of the body, m.
+    reference_velocity_scale, reference_acceleration_scale : float
+        Fractions of the robot's velocity / acceleration limits the toppra reference of the
+        posture adjustment may use: head-room for the jerk-limited tracker (libraries.md §4.2:
+        ~0.8 avoids the duration inflation of feeding a limit-riding reference to ruckig).
+    reference_limit_margin : float
+        Every limit the toppra reference sees is derated by this fraction (human rows included).
+    derate_factor : float
+        Each failed verification of a carried motion slows it by this factor (time scaling), in (0, 1).
+    max_derate_steps : int
+        Verification attempts per carried motion.
+    pad_tolerance_m : float
+        Largest distance of a pad axis from its support target across the forearm during a
+        carried motion, m: the pads follow the patient rigidly within this (joint lines between two
+        exact support poses deviate from the rigid motion in between; they are split until they
+        hold it).
+    n_gridpoints : int
+        toppra gridpoints of the posture-adjustment reference (refined by ``retime``'s dense check).
+    """
+
+    rate_Hz: float = 100.0
+    hold_s: float = 1.0
+    insertion_gap_m: float = 0.05
+    reference_velocity_scale: float = 0.8
+    reference_acceleration_scale: float = 0.8
+    reference_limit_margin: float = 0.05
+    derate_factor: float = 0.85
+    max_derate_steps: int = 14
+    pad_tolerance_m: float = 0.005
+    n_gridpoints: int = 200
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("rate_Hz", 10.0, 2000.0), ("hold_s", 0.0, 60.0), ("insertion_gap_m", 0.0, 1.0),
+                             ("reference_velocity_scale", 0.05, 1.0), ("reference_acceleration_scale", 0.05, 1.0),
+                             ("reference_limit_margin", 0.0, 0.5), ("derate_factor", 0.05, 0.99),
+                             ("pad_tolerance_m", 1e-5, 0.1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
+                raise InputError(f"trajectory.{name}", v, f"must be a number in [{lo:g}, {hi:g}]")
+        for name, lo in (("max_derate_steps", 1), ("n_gridpoints", 3)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise InputError(f"trajectory.{name}", v, f"must be an integer >= {lo}")
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / float(self.rate_Hz)
+
+
+class TransferStatus(enum.Enum):
+    OK = "ok"
+    NO_ROBOT = "no_robot"
+    IK_FAILED = "ik_failed"
+    RETIME_FAILED = "retime_failed"
+    BASE_TRAVEL_INFEASIBLE = "base_travel_infeasible"
+    MOTION_FAILED = "motion_failed"
+    DERATE_EXHAUSTED = "derate_exhausted"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TransferResult:
+    """Result of ``build_transfer``.
+
+    Attributes
+    ----------
+    success : bool
+    status : TransferStatus
+    message : str
+        One line; on failure it names the segment and the reason (the violated limit, the IK miss).
+    trajectory : TransferTrajectory or None
+        ``None`` only on failure.
+    segment_info : Mapping[str, Mapping]
+        Per segment: duration, the limits scale that passed verification, derating steps, ...
+    tracking : TrackingReport or None
+        The posture adjustment's tracker against its toppra reference (``None`` if not reached).
+    geometry : Mapping[str, float]
+        ``lift_off_m``, ``insertion_m``, ``travel_in_plane_m``, ``travel_out_of_plane_m``,
+        ``set_down_m``, ``seat_gap_m`` (how far above the seat contact the set-down ends because
+        the arms reach no lower; 0 when seated), ``max_pad_offset_m`` (pads vs support targets on
+        the carried samples).
+    warnings : tuple of str
+    """
+
+    success: bool
+    status: TransferStatus
+    message: str
+    trajectory: TransferTrajectory | None
+    segment_info: Mapping = field(default_factory=lambda: MappingProxyType({}))
+    tracking: TrackingReport | None = None
+    geometry: Mapping = field(default_factory=lambda: MappingProxyType({}))
+    warnings: tuple = ()
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (durations per phase and segment, tracking, geometry, warnings)."""
+        out = {"success": self.success, "status": self.status.value, "message": self.message,
+               "segments": {k: dict(v) for k, v in self.segment_info.items()},
+               "tracking": self.tracking.to_dict() if self.tracking is not None else None,
+               "geometry": dict(self.geometry), "warnings": list(self.warnings)}
+        if self.trajectory is not None:
+            tr = self.trajectory
+            out.update(rate_Hz=tr.rate_Hz, n_samples=tr.n, duration_s=tr.duration_s, phase_durations_s=tr.phase_durations_s(),
+                       segment_durations_s=tr.segment_durations_s(),
+                       segment_times_s=[{"segment": s.name, "phase": s.phase, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s,
+                                         "carried": s.carried} for s in tr.segments])
+        return out
+
+
+def _fail(status: TransferStatus, message: str, info=None, tracking=None, geometry=None, warnings=()) -> TransferResult:
+    return TransferResult(False, status, message, None, MappingProxyType(dict(info or {})), tracking,
+                          MappingProxyType(dict(geometry or {})), tuple(warnings))
+
+
+# ---------------------------------------------------------------------------------------------
+# verification of a whole transfer
+# ---------------------------------------------------------------------------------------------
+
+
+def _rel(c: LimitCheck) -> float:
+    return c.margin / max(abs(c.limit), 1.0)
+
+
+def merge_reports(reports, dt: float) -> VerificationReport:
+    """One report of several (same check names: the worst one is kept)."""
+    checks: dict[str, LimitCheck] = {}
+    n = 0
+    for r in reports:
+        n = max(n, r.n_samples)
+        for name, c in r.checks.items():
+            if name not in checks or _rel(c) < _rel(checks[name]):
+                checks[name] = c
+    violated = sorted((c for c in checks.values() if not c.ok), key=_rel)
+    if violated:
+        message = f"{len(violated)} limit(s) violated; worst: {violated[0].describe()}"
+    elif checks:
+        message = f"all {len(checks)} limits hold; tightest: {min(checks.values(), key=_rel).describe()}"
+    else:
+        message = "nothing checked"
+    return VerificationReport(success=not violated, status=VerifyStatus.VIOLATED if violated else VerifyStatus.OK,
+                              message=message, checks=MappingProxyType(checks), violated=tuple(c.name for c in violated),
+                              n_samples=int(n), dt_s=float(dt))
+
+
+def _blocks(mask: np.ndarray) -> list[slice]:
+    """Contiguous ``True`` runs of ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.diff(m.astype(int))
+    return [slice(a, b) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1))]
+
+
+def verify_transfer(trajectory: TransferTrajectory, robot, human: HumanLimits | None, *, rel_tol: float = 1e-6) -> VerificationReport:
+    """Every robot limit on every sample; the human side (with ``human``) on the carried samples.
+
+    The samples are the control-rate ones (what the robot executes; ruckig's accelerations are
+    piecewise linear, so the jerk from consecutive accelerations is exact on each interval).
+    """
+    dt = 1.0 / trajectory.rate_Hz
+    reports = [verify_samples(trajectory.samples(), robot, trajectory.layout, None, rel_tol=rel_tol, dt=dt)]
+    if human is not None:
+        for b in _blocks(trajectory.carried):
+            if b.stop - b.start >= 1:
+                mask = np.zeros(trajectory.n, bool)
+                mask[b] = True
+                reports.append(verify_samples(trajectory.samples(mask), robot, trajectory.layout, human, rel_tol=rel_tol, dt=dt))
+    return merge_reports(reports, dt)
+
+
+def safe_stop_from(trajectory: TransferTrajectory, t_s: float, robot) -> SegmentResult:
+    """Fastest jerk-limited stop of the robot joints from the trajectory's state at ``t_s`` (s).
+
+    The state is the last control sample at or before ``t_s`` (what the robot was commanded).
+    The robot's velocity, acceleration and jerk limits hold throughout (``segments.safe_stop``);
+    the patient is carried along with the pads.
+    """
+    if not (isinstance(t_s, (int, float)) and math.isfinite(t_s) and 0.0 <= t_s <= trajectory.duration_s + 1e-12):
+        raise InputError("safe_stop.t_s", t_s, f"must be a time in [0, {trajectory.duration_s:.4f}] s")
+    i = min(int(math.floor(t_s * trajectory.rate_Hz + 1e-9)), trajectory.n - 1)
+    rb = trajectory.layout.robot
+    return SegmentPlanner(JerkLimits.from_robot(robot)).safe_stop(trajectory.q[i, rb], trajectory.qd[i, rb], trajectory.qdd[i, rb])
+
+
+def contact_series(trajectory: TransferTrajectory, human: HumanLimits) -> dict[str, np.ndarray]:
+    """Dynamic contact quantities over time (``nan`` where the patient is not carried), each (n,).
+
+    Keys: ``t_s``; per region ``N_<region>_N``, ``pressure_<region>_kPa`` (pressure model, peak)
+    and ``friction_<region>`` (utilization ``|f| / (mu N)``); ``friction_limit`` (``1 - margin``)
+    and ``pressure_limit_<region>_kPa``.
+    """
+    n, m = trajectory.n, trajectory.carried
+    out = {"t_s": trajectory.t_s.copy(), "friction_limit": np.full(n, 1.0 - human.friction_safety_margin)}
+    hb = trajectory.layout.human
+    L = human.loads(trajectory.q[m][:, hb], trajectory.qd[m][:, hb], trajectory.qdd[m][:, hb]) if np.any(m) else None
+    for region in REGIONS:
+        N = np.full(n, np.nan)
+        p = np.full(n, np.nan)
+        u = np.full(n, np.nan)
+        if L is not None:
+            Nr, fr = L.normal(region), L.friction(region)
+            N[m] = Nr
+            p[m] = np.asarray(human.pressure.evaluate(region, np.maximum(Nr, 0.0), human.contact_length_m(region)).peak_Pa, float) * 1e-3
+            with np.errstate(divide="ignore", invalid="ignore"):
+                u[m] = np.abs(fr) / (human.mu * Nr)
+        out[f"N_{region}_N"], out[f"pressure_{region}_kPa"], out[f"friction_{region}"] = N, p, u
+        out[f"pressure_limit_{region}_kPa"] = np.full(n, human.pressure_limit_Pa[region] * 1e-3)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# build
+# ---------------------------------------------------------------------------------------------
+
+
+def _knot_q(optimum, k: int) -> np.ndarray:
+    P, hip = optimum.posture_rad, optimum.hip_m
+    return np.asarray(posture_to_q(P[k, 0], P[k, 1], P[k, 2], P[k, 3], hip[k, 0], hip[k, 1]), float)
+
+
+def _insertion_depth(robot, placement, human: HumanLimits, q_robot, gap: float, offset_x: float = 0.0) -> float:
+    """Base travel along world ``-x`` that brings each forearm's tip ``gap`` in front of the body, m."""
+    from transfer_planner.robot.kinematics import frame_poses
+
+    poses = frame_poses(robot, q_robot, [robot.pads[s].frame for s in ("left", "right")])
+    depth = 0.0
+    for side, region in ((placement.back_side, "back"), (placement.thigh_side, "thigh")):
+        p = poses[robot.pads[side].frame][0]
+        tip = float(p[0]) + 0.5 * robot.pads[side].length_m
+        near = placement.plane_x_m + offset_x - 0.5 * human.contact_length_m(region)
+        depth = max(depth, tip - near + gap)
+    return depth
+
+
+def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings: TransferSettings | None = None,
+                   *, retime_human: HumanLimits | None = None) -> TransferResult:
+    """The six phases of ``optimum`` (a robot plan of ``problem``) joined at rest (module docstring).
+
+    Parameters
+    ----------
+    problem : PlanProblem
+        With a robot (``placement``).
+    optimum : PlanOptimum
+        ``q_robot`` (K, n_dof), posture and hip per knot, contacts.
+    human : HumanLimits
+        The limits every carried motion is verified against (``plan``: ``limits.verification_limits``,
+        the reference closure).
+    chair : Chair
+    settings : TransferSettings, optional
+    retime_human : HumanLimits, optional
+        The human constraint of the toppra reference (default ``human``).
+    """
+    from transfer_planner.timing.base_travel import base_travel_limits
+    from transfer_planner.timing.retime import RetimeSettings, geometric_path, plan_path, retime
+
+    settings = settings or TransferSettings()
+    if problem.placement is None or optimum.q_robot is None:
+        return _fail(TransferStatus.NO_ROBOT, "the plan has no robot (robot: null): no joint trajectory to build")
+    pl = problem.placement
+    robot = pl.robot
+    layout = PathLayout(n_robot=robot.n_dof, with_human=True)
+    dt = settings.dt
+    full = JerkLimits.from_robot(robot)
+    base = robot.group_indices("base")
+    bx, by = int(base[0]), int(base[1])
+    clearance = problem.bed_clearance_m
+    frame0 = PatientFrame(pl)
+    info: dict[str, dict] = {}
+    geometry: dict[str, float] = {}
+    warnings: list[str] = []
+
+    def check(piece: Piece, frame: PatientFrame, carried: bool):
+        t = np.arange(piece.n) * dt
+        S = SampledTrajectory(t=t, position=piece.q, velocity=piece.qd, acceleration=piece.qdd)
+        rep = verify_samples(S, robot, layout, human if carried else None, dt=dt)
+        if carried and rep.success:
+            step = max(piece.n // 40, 1)
+            off = float(np.max(pad_offsets(human, robot, frame, piece.q[::step, layout.robot], piece.q[::step, layout.human])))
+            geometry["max_pad_offset_m"] = max(geometry.get("max_pad_offset_m", 0.0), off)
+            object.__setattr__(rep, "pad_offset_m", off) if False else None
+            last_offset[0] = off
+        return rep
+
+    last_offset = [0.0]
+
+    qh0, qhK = _knot_q(optimum, 0), _knot_q(optimum, -1)
+    q0, qK = np.asarray(optimum.q_robot[0], float), np.asarray(optimum.q_robot[-1], float)
+
+    # ---- lying pose and insertion ----------------------------------------------------------
+    rise = max(lowest_pad_point(human, robot, frame0, qh0) - (problem.bed_height_m + clearance), 0.0)
+    qh_lying = qh0.copy()
+    qh_lying[1] -= rise
+    def support_motion(frame, qh_top, q_top, drop, name):
+        """Support poses lowering the patient by ``drop`` and the path through them (bottom last),
+        with the IK knots refined until the pads follow the patient within ``pad_tolerance_m``."""
+        off = math.inf
+        for step in (0.02, 0.01, 0.005):
+            drops, q, qh, why = support_path(human, robot, frame, qh_top, q_top, drop, step_m=step)
+            if drops.size < 2:
+                return drops, q, qh, why, None
+            path = geometric_path(q, qh)
+            P = path(np.linspace(0.0, 1.0, 81))
+            off = float(np.max(pad_offsets(human, robot, frame, P[:, layout.robot], P[:, layout.human])))
+            if off <= settings.pad_tolerance_m:
+                return drops, q, qh, why, path
+        return drops, q, qh, f"{name}: the pads leave the patient by {off * 1e3:.1f} mm between support poses 5 mm apart " \
+                             f"(tolerance {settings.pad_tolerance_m * 1e3:g} mm)", None
+
+    drops, q_lift, qh_lift, why, lift_path = support_motion(frame0, qh0, q0, rise, "lift_off")
+    if why:
+        return _fail(TransferStatus.IK_FAILED, why if why.startswith("lift_off:") else
+                     f"lift_off: no support pose for the lying patient {rise - drops[-1]:.3f} m lower than the reachable: {why}")
+    q_insert = q_lift[-1]
+    depth = _insertion_depth(robot, pl, human, q_insert, settings.insertion_gap_m)
+    q_pre = q_insert.copy()
+    q_pre[bx] -= depth
+    q_start = robot.configuration(robot.comfort)
+    q_start[base] = q_pre[base]
+    geometry.update(lift_off_m=float(rise), insertion_m=float(depth))
+    if rise < 1e-3:
+        warnings.append(f"the plan's knot 0 is {rise * 1e3:.1f} mm above the lowest forearm height the bed clearance allows: "
+                        "the lift-off is (almost) no motion")
+
+    pieces: list[tuple[str, Piece]] = []
+
+    def add_line(name, qa, qha, qb, qhb, carried, frame, limits=full):
+        xa, xb = np.concatenate([qa, qha]), np.concatenate([qb, qhb])
+        if carried:
+            piece, rep = derated(lambda sc: line_motion(xa, xb, layout, limits, dt, sc), lambda p: check(p, frame, True),
+                                 factor=settings.derate_factor, max_steps=settings.max_derate_steps)
+        else:
+            piece = line_motion(xa, xb, layout, limits, dt)
+            rep = None if isinstance(piece, MotionFailure) else check(piece, frame, False)
+            if rep is not None and not rep.success:
+                piece = MotionFailure(name, rep.message)
+        if isinstance(piece, MotionFailure):
+            return f"{name}: {piece.reason}"
+        pieces.append((name, piece))
+        info[name] = dict(piece.info, duration_s=(piece.n - 1) * dt)
+        if carried:
+            info[name]["max_pad_offset_m"] = last_offset[0]
+        return None
+
+    err = add_line("approach", q_start, qh_lying, q_pre, qh_lying, False, frame0)
+    err = err or add_line("insertion", q_pre, qh_lying, q_insert, qh_lying, False, frame0)
+    if err:
+        return _fail(TransferStatus.DERATE_EXHAUSTED if "still violated" in err else TransferStatus.MOTION_FAILED, err, info,
+                     geometry=geometry, warnings=warnings)
+
+    def add_tracked(name, path, frame):
+        """toppra reference of ``path``, jerk-limited by the moving-average time law; verified, else
+        a wider window (a jerk violation) or a slower reference (any other)."""
+        vs, as_, margin = settings.reference_velocity_scale, settings.reference_acceleration_scale, settings.reference_limit_margin
+        first, rt, widen = "", None, 1.0
+        for step in range(settings.max_derate_steps):
+            if rt is None:
+                rs = RetimeSettings(n_gridpoints=settings.n_gridpoints, velocity_scale=vs, acceleration_scale=as_, limit_margin=margin)
+                rt = retime(path, robot, retime_human or human, rs)
+                if rt.trajectory is None:
+                    return TransferStatus.RETIME_FAILED, f"{name}: {rt.message}", None
+                tau = smoothing_window(rt.trajectory, robot)
+            tau_used = tau * widen
+            piece, tracking = path_piece(rt.trajectory, *fir_time_law(rt.trajectory, tau_used, dt), dt)
+            rep = check(piece, frame, True)
+            if rep.success:
+                pieces.append((name, piece))
+                info[name] = {"duration_s": (piece.n - 1) * dt, "reference_duration_s": rt.duration_s, "window_s": tau_used,
+                              "reference_velocity_scale": vs, "reference_acceleration_scale": as_,
+                              "reference_limit_margin": margin, "attempts": step + 1, "toppra_gridpoints": rt.n_gridpoints,
+                              "max_pad_offset_m": last_offset[0], "tracking": tracking.to_dict()}
+                if first:
+                    info[name]["first_violation"] = first
+                return None, "", tracking
+            first = first or rep.message
+            if rep.violated[0].endswith("/jerk"):
+                widen *= 1.5
+            else:
+                vs, as_ = vs * settings.derate_factor, as_ * settings.derate_factor**2
+                margin, rt = min(0.5, margin + 0.05), None
+        return TransferStatus.DERATE_EXHAUSTED, f"{name}: still violated after {settings.max_derate_steps} attempts: " \
+                                               f"{rep.message}", None
+
+    if lift_path is not None:
+        status, msg, _ = add_tracked("lift_off", geometric_path(q_lift[::-1], qh_lift[::-1]), frame0)
+        if status is not None:
+            return _fail(status, msg, info, geometry=geometry, warnings=warnings)
+    else:
+        pieces.append(("lift_off", rest_piece(np.concatenate([q0, qh0]), 1)))
+        info["lift_off"] = {"duration_s": 0.0}
+    n_hold = int(round(settings.hold_s / dt)) + 1
+    hold = rest_piece(np.concatenate([q0, qh0]), n_hold)
+    rep = check(hold, frame0, True)
+    if not rep.success:
+        return _fail(TransferStatus.DERATE_EXHAUSTED, f"hold: the patient at rest at knot 0 already violates: {rep.message}", info,
+                     geometry=geometry, warnings=warnings)
+    pieces.append(("hold", hold))
+    info["hold"] = {"duration_s": (n_hold - 1) * dt}
+
+    # ---- posture adjustment: toppra reference, tracked by online ruckig ---------------------
+    status, msg, tracking = add_tracked("posture_adjustment", plan_path(optimum), frame0)
+    if status is not None:
+        return _fail(status, msg, info, geometry=geometry, warnings=warnings)
+
+    # ---- base travel -------------------------------------------------------------------------
+    hip_w = pl.to_world(qhK[0], qhK[1])
+    dx = chair.hip_xy_m[0] - float(hip_w[0])
+    dy = chair.hip_xy_m[1] - float(hip_w[1])
+    geometry.update(travel_in_plane_m=abs(dy), travel_out_of_plane_m=abs(dx))
+    if abs(dx) > 1e-6:
+        warnings.append(f"base travel has {abs(dx):.3f} m perpendicular to the patient plane (world x): the sagittal mechanics "
+                        "has no loads along the forearms, so that part's inertia on the patient is not modelled")
+    qh_chair = qhK.copy()
+    qh_chair[0] += pl.head_side * dy
+    q_chair = qK.copy()
+    q_chair[bx] += dx
+    q_chair[by] += dy
+    travel_limits = full
+    if abs(dy) > 1e-9:
+        bt = base_travel_limits(human, qhK, direction=(math.copysign(1.0, pl.head_side * dy), 0.0))
+        if not bt.success:
+            return _fail(TransferStatus.BASE_TRAVEL_INFEASIBLE, f"base_travel: {bt.message}", info, tracking, geometry, warnings)
+        v, a, j = (np.array(x, float) for x in (full.max_velocity, full.max_acceleration, full.max_jerk))
+        for k in (bx, by):
+            a[k] = min(a[k], bt.max_acceleration_m_s2)
+            j[k] = min(j[k], bt.max_jerk_m_s3)
+        travel_limits = JerkLimits(v, a, j)
+        geometry.update(base_travel_acceleration_bound_m_s2=bt.max_acceleration_m_s2, base_travel_jerk_bound_m_s3=bt.max_jerk_m_s3)
+        info_bt = {"acceleration_bound_m_s2": bt.max_acceleration_m_s2, "jerk_bound_m_s3": bt.max_jerk_m_s3, "binding": bt.binding}
+    else:
+        info_bt = {}
+    frame_chair = PatientFrame(pl, (dx, 0.0, 0.0))
+    err = add_line("base_travel", qK, qhK, q_chair, qh_chair, True, frame0, travel_limits)
+    if err:
+        return _fail(TransferStatus.DERATE_EXHAUSTED, err, info, tracking, geometry, warnings)
+    info["base_travel"].update(info_bt)
+
+    # ---- set down and retreat ----------------------------------------------------------------
+    target = max(lowest_pad_point(human, robot, frame_chair, qh_chair) - (chair.seat_height_m + clearance), 0.0)
+    drops, q_down, qh_down, why, down_path = support_motion(frame_chair, qh_chair, q_chair, target, "set_down")
+    if why.startswith("set_down:"):
+        return _fail(TransferStatus.IK_FAILED, why, info, tracking, geometry, warnings)
+    drop = float(drops[-1])
+    gap = target - drop
+    geometry.update(set_down_m=drop, seat_gap_m=float(gap))
+    if why:
+        warnings.append(f"set_down: the forearms reach no lower than {gap:.3f} m above the seat contact (forearms' lowest point "
+                        f"at seat + clearance): the patient is set down {gap:.3f} m short of the seat ({why})")
+    qh_seated, q_seated = qh_down[-1], q_down[-1]
+    if down_path is not None:
+        status, msg, _ = add_tracked("set_down", down_path, frame_chair)
+        if status is not None:
+            return _fail(status, msg, info, tracking, geometry, warnings)
+    else:
+        pieces.append(("set_down", rest_piece(np.concatenate([q_seated, qh_seated]), 1)))
+        info["set_down"] = {"duration_s": 0.0}
+    err = None
+    depth_out = _insertion_depth(robot, pl, human, q_seated, settings.insertion_gap_m, dx)
+    q_out = q_seated.copy()
+    q_out[bx] -= depth_out
+    err = err or add_line("retreat", q_seated, qh_seated, q_out, qh_seated, False, frame_chair)
+    if err:
+        return _fail(TransferStatus.DERATE_EXHAUSTED if "still violated" in err else TransferStatus.MOTION_FAILED, err, info,
+                     tracking, geometry, warnings)
+    geometry["retreat_m"] = float(depth_out)
+
+    # ---- join at rest --------------------------------------------------------------------------
+    traj = _join(pieces, layout, settings.rate_Hz, optimum, dx, dt, bx)
+    return TransferResult(True, TransferStatus.OK, f"transfer of {traj.duration_s:.2f} s at {settings.rate_Hz:g} Hz "
+                          f"({len(traj.segments)} segments joined at rest)", traj, MappingProxyType(info), tracking,
+                          MappingProxyType(geometry), tuple(warnings))
+
+
+def _join(pieces, layout: PathLayout, rate_Hz: float, optimum, dx: float, dt: float, bx: int) -> TransferTrajectory:
+    kinds = {name: (phase, carried) for name, phase, carried in SEGMENTS}
+    q, qd, qdd, carried, segments, offset = [], [], [], [], [], []
+    k0 = 0
+    in_chair = False
+    for i, (name, p) in enumerate(pieces):
+        phase, c = kinds[name]
+        start = 0 if i == 0 else 1  # the first sample repeats the previous piece's last (both at rest)
+        if i > 0 and not np.allclose(p.q[0], q[-1][-1], atol=1e-9, rtol=0):
+            raise AssertionError(f"{name} does not start where the previous segment ends: {np.max(np.abs(p.q[0] - q[-1][-1]))}")
+        q.append(p.q[start:]), qd.append(p.qd[start:]), qdd.append(p.qdd[start:])
+        carried.append(np.full(p.n - start, c))
+        in_chair = in_chair or name == "base_travel"
+        if name == "base_travel":
+            sigma = np.abs(p.q[start:, bx] - p.q[0, bx])  # fraction of the travel along world x
+            total = abs(p.q[-1, bx] - p.q[0, bx])
+            frac = sigma / total if total > 0 else np.ones(p.n - start)
+            offset.append(np.outer(frac, [dx, 0.0, 0.0]))
+        else:
+            offset.append(np.tile([dx if in_chair else 0.0, 0.0, 0.0], (p.n - start, 1)))
+        k1 = k0 + p.n - 1
+        segments.append(Segment(name, phase, k0 * dt, k1 * dt, c))
+        k0 = k1
+    Q = np.vstack(q)
+    n = Q.shape[0]
+    carried_arr = np.concatenate(carried)
+    # a boundary sample between a carried and a free segment is at rest on the pads: carried
+    for s_prev, s_next in zip(segments[:-1], segments[1:]):
+        if s_prev.carried != s_next.carried:
+            carried_arr[int(round(s_next.t_start_s / dt))] = True
+    return TransferTrajectory(t_s=np.arange(n) * dt, q=Q, qd=np.vstack(qd), qdd=np.vstack(qdd), layout=layout,
+                              segments=tuple(segments), carried=carried_arr, rate_Hz=float(rate_Hz),
+                              d_back_m=float(optimum.d_back_m), d_thigh_m=float(optimum.d_thigh_m),
+                              plane_offset_m=np.vstack(offset))
