@@ -1,53 +1,22 @@
 """A transfer trajectory for the report tests, built by hand from the default scenario's plan.
 
-The timing stage's ``TransferTrajectory`` (``timing.transfer``) is built from the same pieces; this
-stand-in has exactly its fields (``/work/notes/TRAJECTORY_API.md``): the robot approaches while the
-patient lies still (not carried), holds, carries the patient through the toppra-retimed posture
+A ``timing.transfer.TransferTrajectory`` put together here (not by ``build_transfer``, so the report
+tests do not depend on every motion of the timing stage): the robot approaches while the patient
+lies still (not carried), holds, carries the patient through the toppra-retimed posture
 adjustment, then drives the base ``chair_dy_m`` along world ``y`` with the patient riding along.
-The approach and the base travel are quintic (minimum-jerk) blends with exact derivatives.
+The approach and the base travel are quintic (minimum-jerk) blends with exact derivatives; every
+piece is sampled at the control rate and they are joined at rest.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from transfer_planner.case import prepare_case
 from transfer_planner.planning import PlanSettings, problem_from_case, solve
 from transfer_planner.scenario import Scenario
-from transfer_planner.timing import HumanLimits, PathLayout, plan_path, retime, sample, verify_samples, SampledTrajectory
-
-PHASES = ("initial_preparation", "arm_contact", "stabilizing_hold", "posture_adjustment", "steady_movement", "precise_placement")
-
-
-@dataclass(frozen=True)
-class Segment:
-    name: str
-    phase: str
-    t_start_s: float
-    t_end_s: float
-    carried: bool
-
-
-@dataclass(frozen=True)
-class HandTrajectory:
-    """Fields of ``timing.transfer.TransferTrajectory``."""
-
-    t_s: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    layout: PathLayout
-    segments: tuple
-    carried: np.ndarray
-    rate_Hz: float
-
-    def phase_durations_s(self) -> dict:
-        out = {p: 0.0 for p in PHASES}
-        for s in self.segments:
-            out[s.phase] += s.t_end_s - s.t_start_s
-        return out
+from transfer_planner.timing import HumanLimits, PathLayout, plan_path, retime, verify_samples
+from transfer_planner.timing.transfer import Segment, TransferTrajectory
 
 
 def _blend(q0, q1, T, rate_Hz):
@@ -73,8 +42,12 @@ def build(rate_Hz: float = 100.0, chair_dy_m: float = -0.9, approach_s: float = 
     path = plan_path(opt)
     timed = retime(path, robot, human)
     assert timed.success, timed.message
-    S = sample(timed.trajectory, 1.0 / rate_Hz)
-    start, nr = S.position[0], robot.n_dof
+    T = timed.duration_s
+    t_pa = np.arange(int(np.ceil(T * rate_Hz)) + 1) / rate_Hz  # at rest after T: the last sample holds the end
+    tc = np.minimum(t_pa, T)
+    pa = [timed.trajectory(tc, k) for k in range(3)]
+    pa[1][t_pa >= T], pa[2][t_pa >= T] = 0.0, 0.0
+    start, nr = pa[0][0], robot.n_dof
     # approach: the arms start 0.35 rad lower at the shoulders and come up under the patient
     q_far = start.copy()
     for side in ("left", "right"):
@@ -91,20 +64,20 @@ def build(rate_Hz: float = 100.0, chair_dy_m: float = -0.9, approach_s: float = 
     add("approach", "initial_preparation", False, *_blend(q_far, start, approach_s, rate_Hz))
     z = np.zeros((int(round(hold_s * rate_Hz)) + 1, start.size))
     add("hold", "stabilizing_hold", True, np.arange(z.shape[0]) / rate_Hz, start + z, z, z)
-    add("posture_adjustment", "posture_adjustment", True, S.t, S.position, S.velocity, S.acceleration)
-    end = S.position[-1]
+    add("posture_adjustment", "posture_adjustment", True, t_pa, *pa)
+    end = pa[0][-1]
     goal = end.copy()
     goal[robot.joint_names.index("base_y")] += chair_dy_m
     goal[nr] += problem.placement.head_side * chair_dy_m  # the patient's x_hip rides with the base
     add("base_travel", "steady_movement", True, *_blend(end, goal, travel_s, rate_Hz))
     t, q, qd, qdd, carried = (np.concatenate(a) for a in zip(*pieces))
-    traj = HandTrajectory(t_s=t, q=q, qd=qd, qdd=qdd, layout=PathLayout(n_robot=nr, with_human=True),
-                          segments=tuple(segments), carried=carried.astype(bool), rate_Hz=rate_Hz)
+    traj = TransferTrajectory(t_s=np.arange(t.size) / rate_Hz, q=q, qd=qd, qdd=qdd, layout=PathLayout(n_robot=nr, with_human=True),
+                              segments=tuple(segments), carried=carried.astype(bool), rate_Hz=rate_Hz,
+                              d_back_m=float(opt.d_back_m), d_thigh_m=float(opt.d_thigh_m))
     return scenario, problem, robot, human, traj
 
 
 def verification(robot, human, traj):
     """The timing stage's verdict on the carried samples of ``traj`` (``verify_samples``)."""
-    c = traj.carried
-    S = SampledTrajectory(traj.t_s[c], traj.q[c], traj.qd[c], traj.qdd[c])
-    return verify_samples(S, robot, traj.layout, human, checks=("position", "velocity", "acceleration", "human"))
+    return verify_samples(traj.samples(traj.carried), robot, traj.layout, human,
+                          checks=("position", "velocity", "acceleration", "human"))

@@ -1,9 +1,10 @@
 """Contact loads over time for the report: peak pressure (with the model's band) and friction utilization.
 
-Evaluated at every sample of the trajectory where the patient is carried (``carried``), with the
-loads of the moving patient (``timing.limits.HumanLimits.loads``: exact inertia, quasi-static
-closure) and the plan's pressure model; NaN elsewhere (the person lies on the bed or sits on the
-chair, and the pads carry nothing the model describes).
+The series are ``timing.transfer.contact_series``: at every sample where the patient is carried
+(``carried``), the loads of the moving patient (``timing.limits.HumanLimits.loads``: exact inertia,
+quasi-static closure) and the plan's pressure model; NaN elsewhere (the person lies on the bed or
+sits on the chair, and the pads carry nothing the model describes). Added here: the pressure
+model's low/high band at the same loads, and the peak of each region with its band and time.
 """
 
 from __future__ import annotations
@@ -87,37 +88,28 @@ class LoadCurves:
 
 
 def load_curves(trajectory, human_limits) -> LoadCurves:
-    """Loads, pressures and friction utilization of ``trajectory`` (module docstring).
+    """Loads, pressures and friction utilization of ``trajectory`` (module docstring), with the pressure band.
 
-    ``trajectory``: ``t_s`` (n,), ``q``/``qd``/``qdd`` (n, dof) laid out as ``trajectory.layout``,
-    ``carried`` (n,) bool. ``human_limits``: ``HumanLimits`` of the plan.
+    ``trajectory``: ``timing.transfer.TransferTrajectory``; the series are ``transfer.contact_series``'s
+    (the same numbers as the timing plots), the band is the pressure model's (``planning.paths.pressure_band``).
+    ``human_limits``: ``HumanLimits`` of the plan (pass the one the verification used).
     """
-    t = np.asarray(trajectory.t_s, float)
+    from transfer_planner.timing.transfer import contact_series
+
+    c = contact_series(trajectory, human_limits)
     carried = np.asarray(trajectory.carried, bool)
-    n, hb = t.size, trajectory.layout.human
-    nan = np.full(n, np.nan)
-    normal, peak, band, util = {}, {}, {}, {}
-    if np.any(carried):
-        q, qd, qdd = (np.asarray(a, float)[carried][:, hb] for a in (trajectory.q, trajectory.qd, trajectory.qdd))
-        L = human_limits.loads(q, qd, qdd)
+    band = {}
     for r in REGIONS:
-        normal[r], peak[r], util[r] = nan.copy(), nan.copy(), nan.copy()
-        if not np.any(carried):
-            continue
-        N, f = L.normal(r), L.friction(r)
-        width = human_limits.contact_length_m(r)
-        Np = np.maximum(N, 0.0)
-        normal[r][carried] = N
-        peak[r][carried] = 1e-3 * np.broadcast_to(np.asarray(human_limits.pressure.evaluate(r, Np, width).peak_Pa, float), N.shape)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            util[r][carried] = np.abs(f) / (human_limits.mu * N)
-        b = pressure_band(human_limits.pressure, r, Np, width)
+        N = c[f"N_{r}_N"][carried]
+        b = pressure_band(human_limits.pressure, r, np.maximum(N, 0.0), human_limits.contact_length_m(r)) if N.size else None
         if b is not None:
-            lo, hi = nan.copy(), nan.copy()
+            lo, hi = np.full(carried.shape, np.nan), np.full(carried.shape, np.nan)
             lo[carried], hi[carried] = 1e-3 * np.broadcast_to(b[0], N.shape), 1e-3 * np.broadcast_to(b[1], N.shape)
             band[r] = (lo, hi)
     frozen = MappingProxyType
-    return LoadCurves(t_s=t, carried=carried, normal_N=frozen(normal), peak_kPa=frozen(peak), band_kPa=frozen(band),
+    return LoadCurves(t_s=np.asarray(c["t_s"], float), carried=carried,
+                      normal_N=frozen({r: c[f"N_{r}_N"] for r in REGIONS}),
+                      peak_kPa=frozen({r: c[f"pressure_{r}_kPa"] for r in REGIONS}), band_kPa=frozen(band),
                       limit_kPa=frozen({r: 1e-3 * float(human_limits.pressure_limit_Pa[r]) for r in REGIONS}),
-                      friction_utilization=frozen(util), friction_limit=1.0 - float(human_limits.friction_safety_margin),
-                      N_min_N=float(human_limits.N_min_N))
+                      friction_utilization=frozen({r: c[f"friction_{r}"] for r in REGIONS}),
+                      friction_limit=1.0 - float(human_limits.friction_safety_margin), N_min_N=float(human_limits.N_min_N))
