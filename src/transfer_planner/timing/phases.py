@@ -325,11 +325,12 @@ def lowest_pad_point(human: HumanLimits, robot, frame: PatientFrame, qh) -> floa
 
 
 def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds=(), diagnose: bool = True,
-               n_starts: int = 8, local: bool = False) -> SupportIKResult:
+               n_starts: int = 8, local: bool = False, pad_margin_m: float | None = None) -> SupportIKResult:
     """Torso and arm joints putting both pads under the patient at ``qh``; base (and wrists) from ``q_base``.
 
     ``local``: the redundancy criterion is the distance to ``q_base`` (instead of the comfortable
     configuration) and ``q_base`` the only start: the solution nearest to it (continuation).
+    ``pad_margin_m``: how far inside each pad end the contact must lie (default the planner's).
 
     The forearms are aligned with the base's ``x`` axis (``solve_pad_ik``), which is world ``x``
     (the planner's forearm direction) when the base yaw is 0; with a yawed base the world normals
@@ -338,11 +339,12 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
     t = pad_targets(human, robot, frame, qh)
     pl = frame.placement
     labels = {pl.back_side: "back", pl.thigh_side: "thigh"}
-    settings = IKSettings(diagnose=diagnose, pad_margin_m=pl.pad_margin_m, n_starts=n_starts)
+    margin = pl.pad_margin_m if pad_margin_m is None else pad_margin_m
+    settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=n_starts)
     if local:  # redundancy criterion: distance to q_base, the only start (continuation along a motion)
         near = MappingProxyType({**robot.configurations, _NEAR: np.asarray(q_base, float)})
         robot = dataclasses.replace(robot, configurations=near)
-        settings = IKSettings(diagnose=diagnose, pad_margin_m=pl.pad_margin_m, n_starts=1, comfort=_NEAR)
+        settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=1, comfort=_NEAR)
     # solve_pad_ik takes the supports in the robot (base_link) frame of q_base's base pose
     p_b, R_b = frame_poses(robot, np.asarray(q_base, float), [robot.base_frame])[robot.base_frame]
     supports = {s: R_b.T @ (t[s][0] - p_b) for s in SIDES}
@@ -353,12 +355,14 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
 
 
 def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: float = 0.02, tol_m: float = 0.002,
-                 max_joint_step: float = 0.5):
+                 max_joint_step: float = 0.2, accept: Callable | None = None):
     """Support poses lowering the patient from ``qh_top`` (robot at ``q_top``) by up to ``drop_m`` (m).
 
-    Continuation: each pose is solved from the previous one only (one IK branch, so the joint path
-    between them is short and smooth; a solution moving a joint by more than ``max_joint_step``
-    (rad or m) per ``step_m`` is another branch and counts as a failure), in steps of at most ``step_m`` (at least three steps). A
+    Continuation: each pose is the support pose nearest to the previous one (``support_ik(local=True)``:
+    one IK branch, the least joint motion, so the joint path is short and smooth; a solution moving
+    a joint by more than ``max_joint_step`` (rad or m) per ``step_m`` is another branch and counts
+    as a failure). ``accept(q, qh) -> str``: a further test of each pose (e.g. the static limits at
+    rest); a non-empty reason makes it a failure too., in steps of at most ``step_m`` (at least three steps). A
     failed step is skipped when one of the next two succeeds (the solver's local minima are
     sporadic); after three failures in a row, or a failure at the full drop, the largest reachable
     drop is found by bisection to ``tol_m`` below the first failure.
@@ -371,6 +375,10 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
     qh : ndarray, shape (K, 6)
     message : str
         Why the full drop was not reached ("" when it was).
+    pad_margin_m : float
+        The smallest distance of a contact from its pad's end along the way, m: the planner's
+        ``pad_margin_m`` unless a pose could only be reached with the contact nearer the end (0:
+        anywhere on the pad).
     """
     drop_m = max(float(drop_m), 0.0)
     qh_top = np.asarray(qh_top, float)
@@ -382,15 +390,21 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
 
     drops, qs, message = [0.0], [np.asarray(q_top, float)], ""
 
+    margins = []
+
     def step(d):
-        """IK seeded with the previous pose, else the local IK from it; a solution that jumps is a miss."""
+        """The support pose nearest to the previous one, the contact at the planner's pad margin or, if
+        that cannot be held, anywhere on the pad; a solution that jumps is a miss."""
         limit = max_joint_step * max(1.0, (d - drops[-1]) / step_m)
         r = None
-        for local in (False, True):
-            r = support_ik(human, robot, frame, lowered(d), q_top if not local else qs[-1], seeds=[qs[-1]], diagnose=False,
-                           local=local)
+        for margin in (frame.placement.pad_margin_m, 0.0):
+            r = support_ik(human, robot, frame, lowered(d), qs[-1], diagnose=False, local=True, pad_margin_m=margin)
             jump = float(np.max(np.abs(r.q - qs[-1])))
             if r.success and jump <= limit:
+                why = accept(r.q, lowered(d)) if accept is not None else ""
+                if why:
+                    return dataclasses.replace(r, success=False, message=why)
+                margins.append(margin)
                 return r
             if r.success:
                 r = dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
@@ -419,4 +433,4 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
                     drops.append(mid), qs.append(r.q)
                 else:
                     hi = mid
-    return np.asarray(drops), np.asarray(qs), np.asarray([lowered(d) for d in drops]), message
+    return np.asarray(drops), np.asarray(qs), np.asarray([lowered(d) for d in drops]), message, min(margins, default=frame.placement.pad_margin_m)

@@ -33,6 +33,7 @@ state at ``t``.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
@@ -505,26 +506,52 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
     rise = max(lowest_pad_point(human, robot, frame0, qh0) - (problem.bed_height_m + clearance), 0.0)
     qh_lying = qh0.copy()
     qh_lying[1] -= rise
+    def at_rest(q, qh) -> str:
+        """"" if every limit holds with the patient carried at rest at ``(q, qh)``, else why not."""
+        x = np.concatenate([q, qh])[None]
+        rep = verify_samples(SampledTrajectory(t=np.zeros(1), position=x, velocity=0 * x, acceleration=0 * x), robot, layout,
+                             human, dt=dt)
+        return "" if rep.success else f"at rest: {rep.message}"
+
     def support_motion(frame, qh_top, q_top, drop, name):
         """Support poses lowering the patient by ``drop`` and the path through them (bottom last),
         with the IK knots refined until the pads follow the patient within ``pad_tolerance_m``."""
         off = math.inf
         for step in (0.02, 0.01, 0.005):
-            drops, q, qh, why = support_path(human, robot, frame, qh_top, q_top, drop, step_m=step)
+            drops, q, qh, why, margin = support_path(human, robot, frame, qh_top, q_top, drop, step_m=step, accept=at_rest)
+            geometry[f"{name}_pad_margin_m"] = margin
             if drops.size < 2:
                 return drops, q, qh, why, None
             path = geometric_path(q, qh)
-            P = path(np.linspace(0.0, 1.0, 81))
-            off = float(np.max(pad_offsets(human, robot, frame, P[:, layout.robot], P[:, layout.human])))
+            while True:  # the static limits between the poses too: end the motion before the first place they fail
+                ss = np.linspace(0.0, 1.0, 161)
+                P = path(ss)
+                rep = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout, human)
+                if rep.success or drops.size < 3:
+                    break
+                s_bad = min(rep.checks[n].time_s for n in rep.violated)
+                keep = max(int(np.searchsorted(path.ss, s_bad)) - 1, 1)
+                drops, q, qh = drops[:keep], q[:keep], qh[:keep]
+                why = f"at rest between support poses: {rep.message}"
+                if drops.size < 2:
+                    return drops, q, qh, why, None
+                path = geometric_path(q, qh)
+            if not rep.success:
+                return drops[:1], q[:1], qh[:1], f"at rest between support poses: {rep.message}", None
+            off = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
             if off <= settings.pad_tolerance_m:
                 return drops, q, qh, why, path
         return drops, q, qh, f"{name}: the pads leave the patient by {off * 1e3:.1f} mm between support poses 5 mm apart " \
                              f"(tolerance {settings.pad_tolerance_m * 1e3:g} mm)", None
 
     drops, q_lift, qh_lift, why, lift_path = support_motion(frame0, qh0, q0, rise, "lift_off")
+    if why.startswith("lift_off:"):
+        return _fail(TransferStatus.IK_FAILED, why)
     if why:
-        return _fail(TransferStatus.IK_FAILED, why if why.startswith("lift_off:") else
-                     f"lift_off: no support pose for the lying patient {rise - drops[-1]:.3f} m lower than the reachable: {why}")
+        warnings.append(f"lift_off: the forearms reach {drops[-1]:.3f} m below the plan's knot 0, not the {rise:.3f} m down to "
+                        f"the bed clearance: the patient is taken from the mattress {rise - drops[-1]:.3f} m higher ({why})")
+        rise = float(drops[-1])
+        qh_lying = qh_lift[-1].copy()
     q_insert = q_lift[-1]
     depth = _insertion_depth(robot, pl, human, q_insert, settings.insertion_gap_m)
     q_pre = q_insert.copy()
@@ -571,6 +598,9 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
             if rt is None:
                 rs = RetimeSettings(n_gridpoints=settings.n_gridpoints, velocity_scale=vs, acceleration_scale=as_, limit_margin=margin)
                 rt = retime(path, robot, retime_human or human, rs)
+                if rt.trajectory is None and margin > 0:  # a limit within the margin at rest: no margin on it
+                    margin = 0.0
+                    rt = retime(path, robot, retime_human or human, dataclasses.replace(rs, limit_margin=0.0))
                 if rt.trajectory is None:
                     return TransferStatus.RETIME_FAILED, f"{name}: {rt.message}", None
                 tau = smoothing_window(rt.trajectory, robot)
@@ -690,11 +720,13 @@ def _join(pieces, layout: PathLayout, rate_Hz: float, optimum, dx: float, dt: fl
     q, qd, qdd, carried, segments, offset = [], [], [], [], [], []
     k0 = 0
     in_chair = False
+    last = None
     for i, (name, p) in enumerate(pieces):
         phase, c = kinds[name]
         start = 0 if i == 0 else 1  # the first sample repeats the previous piece's last (both at rest)
-        if i > 0 and not np.allclose(p.q[0], q[-1][-1], atol=1e-9, rtol=0):
-            raise AssertionError(f"{name} does not start where the previous segment ends: {np.max(np.abs(p.q[0] - q[-1][-1]))}")
+        if i > 0 and not np.allclose(p.q[0], last, atol=1e-9, rtol=0):
+            raise AssertionError(f"{name} does not start where the previous segment ends: {np.max(np.abs(p.q[0] - last))}")
+        last = p.q[-1]
         q.append(p.q[start:]), qd.append(p.qd[start:]), qdd.append(p.qdd[start:])
         carried.append(np.full(p.n - start, c))
         in_chair = in_chair or name == "base_travel"
