@@ -118,8 +118,7 @@ def _summary(run, sc_path: str, out_path: Path, files: list[str]) -> str:
         lines.append("status    INFEASIBLE: no plan satisfies every constraint; the least-violating plan is written, NOT safe")
         lines.append(f"          {r.message}")
         for name, margin in sorted(run.violated.items(), key=lambda kv: kv[1]):
-            rep = r.constraints[name]
-            lines.append(f"violated  {name}: margin {margin:.4g} {rep.unit} at knot {rep.worst_knot}")
+            lines.append(f"violated  {name}: {run.describe_violation(name)}")  # at a knot, or between knots
     lines.append(f"scenario  {sc_path} ({problem.human.sex}, {problem.human.height_m:.2f} m, {problem.human.mass_kg:.1f} kg, "
                  f"{problem.patient_mode}; {problem.n_knots} knots{', robot' if problem.with_robot else ''}"
                  f"{', robust: ' + str(len(problem.variants)) + ' variants' if problem.variants else ''})")

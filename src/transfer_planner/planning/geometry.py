@@ -36,3 +36,26 @@ def contact_geometry(human, phi3, phi1, x_hip, z_hip, d_b, d_t, *, lib=np):
     back = (x_hip + d_b * c3 + e_b * n3[0], z_hip + d_b * s3 + e_b * n3[1])
     thigh = (x_hip + d_t * c1 + e_t * n1[0], z_hip + d_t * s1 + e_t * n1[1])
     return {"back": (back, n3), "thigh": (thigh, n1)}
+
+
+def dead_point_hip_rad(human, d_b, d_t, *, lib=np):
+    """Hip flexion at which the hip and both contact points are collinear, rad.
+
+    ``theta_c = atan(e_b / d_b) + atan(e_t / d_t)``: the lever arms ``r_b = d_b u3 + e_b n3`` and
+    ``r_t = d_t u1 + e_t n1`` point at ``phi3 - atan(e_b/d_b)`` and ``phi1 + atan(e_t/d_t)``, so the
+    angle between them is ``pi - theta_h + theta_c`` (``phi1 = phi3 + pi - theta_h``). It depends on
+    the contacts only, not on ``alpha``, ``theta_k``, ``theta_n`` or the hip position.
+    """
+    s = human.surfaces
+    return lib.arctan2(s.e_back_m, d_b) + lib.arctan2(s.e_thigh_m, d_t) if lib is np else (
+        ca.atan2(s.e_back_m, d_b) + ca.atan2(s.e_thigh_m, d_t))
+
+
+def signed_support(human, theta_h, d_b, d_t, *, lib=np):
+    """Signed support conditioning ``(r_b × r_t) / (|r_b| |r_t|) = sin(theta_h - theta_c)`` (1).
+
+    Its absolute value is ``mechanics.support_conditioning``; the sign tells on which side of the
+    collinear (dead-point) configuration ``theta_h = theta_c`` (``dead_point_hip_rad``) a posture is:
+    negative below it (e.g. lying flat), positive above it (a flexed carry).
+    """
+    return lib.sin(theta_h - dead_point_hip_rad(human, d_b, d_t, lib=lib))

@@ -35,6 +35,8 @@ Constraints, one named group each (``ConstraintGroup``), per knot unless noted:
 ``contact/{back,thigh}/pressure``  ``N <= N(p_limit)`` (the force at the region's pressure limit)
 ``objective/peak_back``         ``N_b / (m g) <= t`` (epigraph)
 ``human/hip/strength``          ``-f S_ext <= M_h - M_passive <= f S_flex``
+``human/passive/dead_point``    passive patient only: ``side sin(theta_h - theta_c) >= sin(5 deg)``,
+                                the start posture's side of the hip's dead point (below)
 ``human/joint_range``           posture within the anatomical ranges (variable bounds)
 ``carry/posture_range``         last knot within the carry ranges (variable bounds)
 ``surrogate/domain``            box + coupling rules (+ conditioning for hip-moment weights)
@@ -59,6 +61,27 @@ batched MX expression over all knot columns (one matrix product per layer,
 Jacobian assembled by structure (``build_hess_lag``, ``build_jac_g``: per-knot SX derivatives
 mapped and scattered, about 4× cheaper than AD of the mapped MX graph, tested equal to it).
 
+**The passive hip's dead point** (``human/passive/dead_point``). The hip and both contacts are
+collinear exactly at ``theta_h = theta_c = atan(e_b/d_b) + atan(e_t/d_t)`` (``geometry.dead_point_hip_rad``;
+the signed support conditioning is ``sin(theta_h - theta_c)``, ``geometry.signed_support``), whatever
+``alpha``, ``theta_k``, ``theta_n``. Along the family ``M_h(s) = M_h0 + s (r_b × r_t)/|r_b - r_t|``,
+so the passive closure needs ``s = |r_b - r_t| (M_passive - M_h0) / (r_b × r_t)``: the denominator
+changes sign at the dead point, so a path that crosses it keeps the squeeze finite only if the
+numerator vanishes at the same instant — the statically required hip moment equal to the passive
+one at ``theta_h = theta_c``, one equation on the other posture angles (a "gate"). That is not a
+plan one can execute: at the dead point the pads lose control of the hip angle (the contact
+distance is at its maximum, ``|r_b| + |r_t|``, stationary in ``theta_h``), and any error ``eps`` of
+the required moment there (posture 0.1 deg, passive-moment or mass model) demands a squeeze
+``~ eps / (theta_h - theta_c)``, unbounded: the person folds (snaps through) at the hip
+(DESIGN.md, passive mode). Knot rows cannot see this (knots on both sides can each hold, as they
+did for ``scenarios/passive_patient.yaml`` between knots 8 and 9, while the spline between them
+demands an unbounded squeeze). So a passive plan stays on the start posture's side of the dead
+point at every knot with the margin ``PASSIVE_DEAD_POINT_MARGIN_RAD``, which also covers the spline's
+overshoot between knots (checked densely on the timing path by ``planning.between``). Lying flat
+(``theta_h = 0``) is below every dead point and a cradle carry (``theta_h >= 60 deg``) above every
+one the default contact bounds allow (``theta_c <= 57.5 deg`` for a 1.75 m man at the smallest
+contacts), so such a passive lift is infeasible, with this group named.
+
 Not constrained (no data in the package): knee and neck strength (their moments follow from the
 statics and do not depend on the closure); collisions of the body or the arms with the bed and the
 robot other than the forearm clearance.
@@ -78,7 +101,7 @@ from transfer_planner.human.hip import hip_strength_Nm, passive_hip_moment_Nm
 from transfer_planner.human.mechanics import load_family
 from transfer_planner.human.posture import ANATOMICAL_RANGES
 from transfer_planner.planning.domain import SurrogateDomain, surrogate_domain
-from transfer_planner.planning.geometry import contact_geometry, knot_q
+from transfer_planner.planning.geometry import contact_geometry, dead_point_hip_rad, knot_q, signed_support
 from transfer_planner.planning.problem import POSTURE, PlanProblem
 from transfer_planner.surrogate.evaluate import casadi_expression
 from transfer_planner.surrogate.features import subject_features
@@ -88,6 +111,32 @@ SQUEEZE_BOUND_BW = 5.0
 
 HIP_SMOOTH_SCALE_M = 0.1
 """Hip positions enter the smoothness term divided by this, m."""
+
+PASSIVE_DEAD_POINT_MARGIN_RAD = math.radians(5.0)
+"""Smallest distance in hip flexion between a passive plan's knots and the hip's dead point, rad
+(module docstring). Covers the timing spline's overshoot between knots; ``planning.between``
+checks the spline itself. At 5 deg a passive squeeze is at most ``|r_b - r_t| |M_passive - M_h0| /
+(|r_b| |r_t| sin 5 deg)``: about 90 N per N*m of moment imbalance for a 1.75 m man."""
+
+
+def dead_point_side(problem: PlanProblem) -> int:
+    """Side of the hip's dead point the start posture lies on: ``-1`` below (``theta_h < theta_c`` at the
+    middle of the contact bounds; lying flat), ``+1`` above."""
+    (b0, b1), (t0, t1) = problem.contact_bounds_m["d_back"], problem.contact_bounds_m["d_thigh"]
+    return -1 if problem.start_posture[1] < dead_point_hip_rad(problem.human, 0.5 * (b0 + b1), 0.5 * (t0 + t1)) else 1
+
+
+def dead_point_reachable(problem: PlanProblem) -> bool:
+    """Whether some contacts in bounds put the start posture and some allowed carry hip flexion on the
+    same side of the dead point with ``PASSIVE_DEAD_POINT_MARGIN_RAD`` (a necessary condition only)."""
+    (b0, b1), (t0, t1) = problem.contact_bounds_m["d_back"], problem.contact_bounds_m["d_thigh"]
+    m, th0 = PASSIVE_DEAD_POINT_MARGIN_RAD, problem.start_posture[1]
+    lo, hi = problem.carry_ranges["theta_h"]
+    if dead_point_side(problem) < 0:  # theta_c is largest at the smallest contacts
+        c = dead_point_hip_rad(problem.human, b0, t0)
+        return th0 <= c - m and lo <= c - m
+    c = dead_point_hip_rad(problem.human, b1, t1)
+    return th0 >= c + m and hi >= c + m
 
 
 @dataclass(frozen=True, slots=True)
@@ -542,6 +591,9 @@ def build_nlp(problem: PlanProblem, *, smoothness_weight: float = 1e-3) -> PlanN
         frac = problem.strength_fraction
         add(f"human/hip/strength{sfx}", (loads.M_hip - M_passive) / moment_scale, -frac * S_ext / moment_scale,
             frac * S_flex / moment_scale, moment_scale, "N*m")
+        if model.closure_kind == "passive" and model.name == "nominal":  # geometry only: once (module docstring)
+            add("human/passive/dead_point", dead_point_side(problem) * signed_support(human, th, d_b, d_t, lib=ca),
+                math.sin(PASSIVE_DEAD_POINT_MARGIN_RAD), math.inf, 1.0, "1")
     for model in all_models:  # variants with the nominal loads: only their pressure rows
         if model.own_loads:
             continue

@@ -1,7 +1,9 @@
 """One planning run as ``transfer-planner plan`` does it: solve, re-check, baselines, heatmap.
 
-``run_plan(problem, settings)`` → ``PlanRun``: the plan (``solve``), its feasibility (converged
-and no group violated beyond ``10 · tol`` scaled), the re-check with the reference closure
+``run_plan(problem, settings)`` → ``PlanRun``: the plan (``solve``), its feasibility (converged,
+no group violated beyond ``10 · tol`` scaled at the knots, and none between them on the timing
+spline: ``between.check_between_knots``, its failures in ``violated`` as
+``between_knots/<group>`` when the knots hold), the re-check with the reference closure
 (``baselines.reference_check``: the reference recruitment model; the passive hip for a passive
 patient), the two baselines (``baselines.textbook_baseline``,
 ``baselines.friction_ratio_baseline``), the per-knot table (``report.knot_table``) and the
@@ -23,6 +25,7 @@ from transfer_planner.planning.baselines import (
     textbook_baseline,
     violations,
 )
+from transfer_planner.planning.between import PREFIX, BetweenKnotCheck, check_between_knots
 from transfer_planner.planning.gridcheck import ContactHeatmap, contact_heatmap
 from transfer_planner.planning.nlp import PlanNLP, build_nlp
 from transfer_planner.planning.problem import PlanProblem
@@ -47,6 +50,14 @@ class PlanRun:
     baselines: dict[str, Baseline]
     heatmap: ContactHeatmap | None
     timings_s: dict = field(default_factory=dict)
+    between: BetweenKnotCheck | None = None
+
+    def describe_violation(self, name: str) -> str:
+        """``"margin m unit at knot k"`` of a violated group, or where between the knots it fails."""
+        if name.startswith(PREFIX) and self.between is not None:
+            return self.between.describe(name[len(PREFIX):])
+        rep = self.result.constraints[name]
+        return f"margin {self.violated[name]:.4g} {rep.unit} at knot {rep.worst_knot}"
 
     def heatmap_summary(self) -> dict[str, Any] | None:
         h = self.heatmap
@@ -75,9 +86,15 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
     result = solve(problem, settings, warm_start=warm_start, nlp=nlp)
     timings["solve"] = time.perf_counter() - t
     violated = violations(result, nlp, settings.tol)
+    t = time.perf_counter()
+    between = check_between_knots(problem, result.optimum, tol=10 * settings.tol)
+    timings["between_knots"] = time.perf_counter() - t
+    if result.success and not violated:  # else infeasible already, and its squeeze is not the closure's
+        violated |= {PREFIX + name: between.margins[name] for name in between.violated}
     feasible = bool(result.success and not violated)
     t = time.perf_counter()
     table = knot_table(nlp, result)
+    table["between_knots"] = between.to_dict()
     ref = None
     if reference and problem.friction_ratio is None:
         ref = reference_check(nlp, result)
@@ -96,4 +113,4 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
         heat = contact_heatmap(problem, result.optimum.posture_rad, n=heatmap_cells)
         timings["heatmap"] = time.perf_counter() - t
     return PlanRun(nlp=nlp, result=result, feasible=feasible, violated=violated, table=table, reference=ref, baselines=found,
-                   heatmap=heat, timings_s=timings)
+                   heatmap=heat, timings_s=timings, between=between)

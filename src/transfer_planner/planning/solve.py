@@ -105,6 +105,13 @@ def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_st
     if nlp is None or nlp.problem is not problem:
         nlp = build_nlp(problem, smoothness_weight=settings.smoothness_weight)
     runs, notes = [], []
+    if problem.patient_mode == "passive" and problem.friction_ratio is None:
+        from transfer_planner.planning.nlp import dead_point_reachable
+
+        if not dead_point_reachable(problem):
+            notes.append("passive patient: every contact in bounds puts the start posture and the carry hip range on opposite "
+                         "sides of the hip's dead point (hip and contacts collinear), which a passive hip cannot be carried "
+                         "through (human/passive/dead_point, planning.nlp)")
     if warm_start is not None:
         data = warm_start.warm_start_data() if isinstance(warm_start, PlanResult) else warm_start
         try:

@@ -101,6 +101,13 @@ def verify_plan(nlp: PlanNLP, plan: PlanOptimum, closure=None, *, model: str = "
     active = loads.M_hip - passive_hip_moment_Nm(P[:, 1], P[:, 2])
     frac = problem.strength_fraction
     out["human/hip/strength"] = float(np.min(np.minimum(frac * S_flex - active, active + frac * S_ext)))
+    if lm.patient_mode == "passive" and lm.closure_kind == "passive" and model == "nominal":
+        from transfer_planner.human.mechanics import _numpy_lever_arms
+        from transfer_planner.planning.nlp import PASSIVE_DEAD_POINT_MARGIN_RAD, dead_point_side
+
+        (rbx, rbz), (rtx, rtz) = _numpy_lever_arms(human, q, d_b, d_t)  # signed conditioning from the lever arms
+        signed = (rbx * rtz - rbz * rtx) / (np.hypot(rbx, rbz) * np.hypot(rtx, rtz))
+        out["human/passive/dead_point"] = float(np.min(dead_point_side(problem) * signed - math.sin(PASSIVE_DEAD_POINT_MARGIN_RAD)))
     joint = []
     for i, name in enumerate(POSTURE):
         r = ANATOMICAL_RANGES[name]
