@@ -5,8 +5,8 @@ A scenario file (YAML) has these sections, every one optional (defaults below an
 
 ``patient`` (who), ``bed`` and ``chair`` (where from, where to), ``start_posture_deg`` (lying on
 the bed), ``carry_posture_deg`` and ``contact_bounds_m`` (what the planner may choose),
-``friction``, ``limits``, ``pressure`` (contact-pressure model), ``robot``, ``solver``, ``plan``
-and ``forces`` (the single-posture case of ``transfer-planner forces``).
+``friction``, ``limits``, ``pressure`` (contact-pressure model), ``robot``, ``solver``, ``plan``,
+``trajectory`` (control rate and hold of the executable transfer) and ``forces`` (the single-posture case of ``transfer-planner forces``).
 
 Strictness: unknown keys are errors, and nothing is coerced: ``true`` for a number, ``"0.5"`` for
 a float or ``1`` for a boolean are errors, while ``1e-1``, ``-3`` and integers for floats are
@@ -360,6 +360,13 @@ class PlanSpec(_Strict):
     smoothness_weight: _num(0.0, 1e3) = 1e-3
 
 
+class TrajectorySpec(_Strict):
+    """The executable transfer of ``plan`` (``timing.transfer``): control rate and stabilizing hold."""
+
+    rate_Hz: _num(10.0, 2000.0, "Hz") = 100.0
+    hold_s: _num(0.0, 60.0, "s") = 1.0
+
+
 ClosureKind = Literal["surrogate", "reference", "hip_moment", "friction_ratio", "passive"]
 
 
@@ -424,6 +431,7 @@ class Scenario(_Strict):
     robot: RobotSpec | None = Field(default_factory=RobotSpec)
     solver: SolverSpec = Field(default_factory=SolverSpec)
     plan: PlanSpec = Field(default_factory=PlanSpec)
+    trajectory: TrajectorySpec = Field(default_factory=TrajectorySpec)
     forces: ForcesSpec = Field(default_factory=ForcesSpec)
     strict_domain: bool = False
     """``true``: a case outside the surrogate's training domain is an error (exit 2), not a warning."""

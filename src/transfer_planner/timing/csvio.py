@@ -163,7 +163,9 @@ def parse_trajectory(text: str, robot, *, source: str = "trajectory") -> Transfe
     for i in range(1, n + 1):
         if i == n or segs[i] != segs[start]:
             end = min(i, n - 1)
-            segments.append(Segment(segs[start], phases[start], float(t[start]), float(t[end]), bool(carried[start])))
+            # a boundary sample at rest on the pads is carried in both neighbours: the segment's own is the next one
+            own = carried[min(start + 1, i - 1)]
+            segments.append(Segment(segs[start], phases[start], float(t[start]), float(t[end]), bool(own)))
             start = i
     if len({s.name for s in segments}) != len(segments):
         dup = next(s.name for k, s in enumerate(segments) if s.name in {x.name for x in segments[:k]})

@@ -632,7 +632,7 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
     else:
         pieces.append(("lift_off", rest_piece(np.concatenate([q0, qh0]), 1)))
         info["lift_off"] = {"duration_s": 0.0}
-    n_hold = int(round(settings.hold_s / dt)) + 1
+    n_hold = int(math.ceil(settings.hold_s / dt - 1e-9)) + 1  # at least hold_s, a whole number of samples
     hold = rest_piece(np.concatenate([q0, qh0]), n_hold)
     rep = check(hold, frame0, True)
     if not rep.success:

@@ -1,0 +1,221 @@
+"""The whole transfer (``timing.transfer``): six phases joined at rest, verified, safe stops, trajectory.csv.
+
+Every shipped scenario whose plan is feasible is planned once (6 knots, one IPOPT start: the
+geometry and the limits are the scenario's, only the path resolution is coarser) and turned into a
+transfer at 25 Hz; the default scenario's transfer is reused by the other tests.
+
+Tolerances (written down, with their reasons):
+
+* joined at rest: velocities and accelerations exactly 0 at every segment boundary (the samples
+  are set to the rest state of both motions; 1e-12 allows the float round-off of ``q_a + 1·Δ``);
+* verification: a limit holds when its margin is at least -1e-6 of the limit (``rel_tol``);
+* safe stop: ruckig's jerk is piecewise constant, so differences of its accelerations sampled at
+  1 kHz are exact averages of it; 1e-6 relative is round-off of ruckig's own profile solution
+  (ruckig guarantees limits to 1e-12 for the sizes here, README "Numerical stability");
+* CSV round trip: 12 significant digits → 1e-11 relative (plus 1e-12 absolute for zeros);
+* the posture adjustment stays on the planned path: 1e-6 rad (the polyline through 4001 path
+  points has a chord error ~ L²κ/8 ≈ 1e-8 rad for these paths).
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from transfer_planner.case import prepare_case
+from transfer_planner.errors import InputError
+from transfer_planner.planning import PlanSettings, problem_from_case, solve
+from transfer_planner.scenario import Scenario
+from transfer_planner.timing.csvio import parse_trajectory, to_csv_text
+from transfer_planner.timing.limits import verification_limits
+from transfer_planner.timing.phases import PatientFrame, pad_offsets
+from transfer_planner.timing.retime import plan_path
+from transfer_planner.timing.transfer import (
+    PHASES,
+    SEGMENTS,
+    Chair,
+    TransferSettings,
+    build_transfer,
+    safe_stop_from,
+    verify_transfer,
+)
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+RATE_HZ = 25.0
+FEASIBLE = sorted(p.name for p in SCENARIOS.glob("*.yaml") if p.name != "infeasible.yaml")
+
+
+def _plan(path: Path):
+    sc = Scenario.from_yaml(path)
+    problem = problem_from_case(prepare_case(sc), n_knots=6)
+    result = solve(problem, dataclasses.replace(PlanSettings.from_scenario(sc), n_starts=1))
+    return sc, problem, result
+
+
+@pytest.fixture(scope="module")
+def transfers():
+    """Per scenario: ``(scenario, problem, optimum, human, result)`` or the reason the plan is infeasible."""
+    out = {}
+    for name in FEASIBLE:
+        sc, problem, result = _plan(SCENARIOS / name)
+        if not result.success:
+            out[name] = result.message
+            continue
+        o = result.optimum
+        human = verification_limits(problem, o.d_back_m, o.d_thigh_m, sc.limits.head_acceleration_m_s2)
+        out[name] = (sc, problem, o, human, build_transfer(problem, o, human, Chair.from_scenario(sc), TransferSettings(rate_Hz=RATE_HZ)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def default(transfers):
+    sc, problem, o, human, result = transfers["forces_default.yaml"]
+    assert result.success, result.message
+    return sc, problem, o, human, result
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_every_feasible_scenario_builds_and_verifies(transfers, name):
+    entry = transfers[name]
+    if isinstance(entry, str):
+        pytest.skip(f"the plan itself is infeasible: {entry}")
+    _, problem, _, human, result = entry
+    assert result.success, result.message
+    report = verify_transfer(result.trajectory, problem.placement.robot, human)
+    assert report.success, report.message
+    names = set(report.checks)
+    # robot limits on every joint, the human side (reference closure) on the carried samples
+    robot = problem.placement.robot
+    for j in robot.joint_names:
+        for kind in ("position", "velocity", "acceleration", "jerk"):
+            assert f"robot/{robot.joint_label(j)}/{kind}" in names
+    for region in ("back", "thigh"):
+        for kind in ("normal_min", "pressure", "friction"):
+            assert f"contact/{region}/{kind}" in names
+
+
+def test_the_default_scenario_plan_is_not_the_infeasible_one(transfers):
+    # the parametrized test would skip everything if planning broke: the default must be planned
+    assert not isinstance(transfers["forces_default.yaml"], str)
+
+
+def test_phases_join_at_rest_in_order(default):
+    tr = default[4].trajectory
+    assert tr.rate_Hz == RATE_HZ
+    assert np.allclose(np.diff(tr.t_s), 1.0 / RATE_HZ, rtol=0, atol=1e-12) and tr.t_s[0] == 0.0
+    assert [s.name for s in tr.segments] == [s for s, _, _ in SEGMENTS]
+    assert [s.phase for s in tr.segments] == [p for _, p, _ in SEGMENTS]
+    assert list(tr.phase_durations_s()) == list(PHASES)
+    assert math.isclose(sum(tr.phase_durations_s().values()), tr.duration_s, abs_tol=1e-9)
+    ends = [tr.segments[0].t_start_s] + [s.t_end_s for s in tr.segments]
+    assert ends[0] == 0.0 and math.isclose(ends[-1], tr.duration_s, abs_tol=1e-9)
+    for a, b in zip(tr.segments[:-1], tr.segments[1:]):
+        assert a.t_end_s == b.t_start_s
+    for s in tr.segments:
+        for t in (s.t_start_s, s.t_end_s):
+            i = int(round(t * tr.rate_Hz))
+            assert np.max(np.abs(tr.qd[i])) <= 1e-12 and np.max(np.abs(tr.qdd[i])) <= 1e-12, (s.name, t)
+    # carried exactly where the patient rides on the pads (boundary samples at rest on the pads count as carried)
+    idx = tr.segment_index()
+    for k, (name, _, carried) in enumerate(SEGMENTS):
+        inside = (idx == k) & ~np.isin(np.arange(tr.n), [int(round(tr.segments[k].t_start_s * tr.rate_Hz))])
+        assert np.all(tr.carried[inside] == carried), name
+
+
+def test_the_patient_moves_only_when_carried_and_with_the_pads(default):
+    _, problem, o, human, result = default
+    tr = result.trajectory
+    hb = tr.layout.human
+    free = ~tr.carried
+    # on the bed / chair the patient does not move
+    for s in tr.segments:
+        if not s.carried:
+            a, b = int(round(s.t_start_s * tr.rate_Hz)), int(round(s.t_end_s * tr.rate_Hz))
+            assert np.ptp(tr.q[a:b + 1, hb], axis=0).max() <= 1e-12, s.name  # round-off of the spline at its end knot
+    assert np.any(free)
+    # while carried the pad axes stay at their support targets within the documented tolerance,
+    # recomputed here from forward kinematics (the base travel's plane offset is zero here: in-plane chair)
+    assert result.geometry["travel_out_of_plane_m"] == 0.0
+    k = np.flatnonzero(tr.carried)[::5]
+    off = pad_offsets(human, problem.placement.robot, PatientFrame(problem.placement), tr.q[k][:, tr.layout.robot], tr.q[k][:, hb])
+    assert np.max(off) <= TransferSettings().pad_tolerance_m
+
+
+def test_posture_adjustment_stays_on_the_planned_path_and_is_not_inflated(default):
+    _, problem, o, _, result = default
+    tr, info = result.trajectory, result.segment_info["posture_adjustment"]
+    seg = next(s for s in tr.segments if s.name == "posture_adjustment")
+    a, b = int(round(seg.t_start_s * tr.rate_Hz)), int(round(seg.t_end_s * tr.rate_Hz))
+    path = plan_path(o)
+    # independent: every sample is the path at some s (dense nearest point, then a local refinement)
+    ss = np.linspace(0.0, 1.0, 20001)
+    P = path(ss)
+    for q in tr.q[a:b + 1:3]:
+        k = int(np.argmin(np.max(np.abs(P - q), axis=1)))
+        lo, hi = ss[max(k - 1, 0)], ss[min(k + 1, ss.size - 1)]
+        fine = np.linspace(lo, hi, 201)
+        assert np.min(np.max(np.abs(path(fine) - q), axis=1)) < 1e-6
+    assert result.tracking.path_deviation_rad < 1e-6
+    # the moving-average law lasts exactly the reference plus its window (no knot-by-knot inflation)
+    assert seg.duration_s == pytest.approx(info["reference_duration_s"] + info["window_s"], abs=1.0 / tr.rate_Hz + 1e-9)
+    assert tr.q[a] == pytest.approx(path(0.0)[0], abs=1e-9) and tr.q[b] == pytest.approx(path(1.0)[0], abs=1e-9)
+
+
+def test_safe_stop_respects_the_jerk_limits_from_random_states(default):
+    _, problem, _, _, result = default
+    robot, tr = problem.placement.robot, result.trajectory
+    rng = np.random.default_rng(7)
+    moving = np.flatnonzero(np.max(np.abs(tr.qd[:, tr.layout.robot]), axis=1) > 0.05)
+    for i in rng.choice(moving, 12, replace=False):
+        stop = safe_stop_from(tr, float(tr.t_s[i]), robot)
+        assert stop.success, stop.message
+        t = np.arange(0.0, stop.duration_s + 1e-3, 1e-3)
+        p, v, a = stop.trajectory.state(t)
+        assert np.allclose(v[0], tr.qd[i, tr.layout.robot], atol=1e-9) and np.allclose(a[0], tr.qdd[i, tr.layout.robot], atol=1e-9)
+        jerk = np.abs(np.diff(a, axis=0) / np.diff(t)[:, None])
+        assert np.all(jerk <= robot.max_jerk * (1 + 1e-6) + 1e-9)
+        assert np.all(np.abs(a) <= robot.max_acceleration * (1 + 1e-6))
+        assert np.all(np.abs(v) <= robot.max_velocity * (1 + 1e-6))
+        _, v_end, a_end = stop.trajectory.state([stop.duration_s])
+        assert np.max(np.abs(v_end)) < 1e-9 and np.max(np.abs(a_end)) < 1e-9
+    with pytest.raises(InputError):
+        safe_stop_from(tr, tr.duration_s + 1.0, robot)
+
+
+def test_csv_round_trip(default):
+    _, problem, _, _, result = default
+    robot, tr = problem.placement.robot, result.trajectory
+    back = parse_trajectory(to_csv_text(tr, robot), robot)
+    for name in ("t_s", "q", "qd", "qdd", "plane_offset_m"):
+        assert np.allclose(getattr(back, name), getattr(tr, name), rtol=1e-11, atol=1e-12), name
+    assert np.array_equal(back.carried, tr.carried)
+    assert back.rate_Hz == pytest.approx(tr.rate_Hz, rel=1e-12)
+    assert (back.d_back_m, back.d_thigh_m) == pytest.approx((tr.d_back_m, tr.d_thigh_m), rel=1e-11)
+    kept = [s for s in tr.segments if s.duration_s > 0]  # a zero-length segment has no sample of its own
+    assert [(s.name, s.phase, s.carried) for s in back.segments] == [(s.name, s.phase, s.carried) for s in kept]
+    assert [s.t_start_s for s in back.segments] == pytest.approx([s.t_start_s for s in kept], abs=1e-9)
+
+
+def test_out_of_plane_base_travel_is_named_not_modelled(default):
+    sc, problem, o, human, _ = default
+    chair = Chair(sc.chair.seat_height_m, (sc.chair.hip_robot_m[0] + 0.2, sc.chair.hip_robot_m[1]))
+    result = build_transfer(problem, o, human, chair, TransferSettings(rate_Hz=RATE_HZ, hold_s=0.0))
+    assert result.success, result.message
+    assert result.geometry["travel_out_of_plane_m"] == pytest.approx(0.2, abs=1e-9)
+    assert any("perpendicular to the patient plane" in w and "not modelled" in w for w in result.warnings)
+    tr = result.trajectory
+    assert tr.plane_offset_m[0, 0] == 0.0 and tr.plane_offset_m[-1, 0] == pytest.approx(0.2, abs=1e-9)
+    # the pads stay under the contacts of the translated patient plane
+    k = np.flatnonzero(tr.carried)[-40:]
+    off = pad_offsets(human, problem.placement.robot, PatientFrame(problem.placement, (0.2, 0.0, 0.0)), tr.q[k][:, tr.layout.robot],
+                      tr.q[k][:, tr.layout.human])
+    assert np.max(off) <= TransferSettings().pad_tolerance_m
+
+
+def test_settings_are_validated():
+    with pytest.raises(InputError, match="rate_Hz"):
+        TransferSettings(rate_Hz=5.0)
+    with pytest.raises(InputError, match="hold_s"):
+        TransferSettings(hold_s=-1.0)
