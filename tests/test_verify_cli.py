@@ -10,6 +10,7 @@ Malformed files are bad input: exit 2, one line on stderr, no traceback.
 import csv
 import io
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -148,3 +149,28 @@ def test_missing_file_and_a_trajectory_of_another_robot_are_bad_input(planned, t
     assert main(["verify", str(out / "trajectory.csv"), "--scenario", str(SCENARIOS / "small_robot.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "nursing_robot_small" in err
+
+
+def test_a_trajectory_failing_verification_is_not_written(planned, tmp_path, monkeypatch, capsys):
+    import dataclasses
+
+    from transfer_planner.timing import transfer
+
+    _, scenario, planned_out = planned
+    out = tmp_path / "out"
+    shutil.copytree(planned_out, out)  # a folder holding a previous run's valid trajectory.csv
+    real = transfer.verify_transfer
+
+    def stricter(trajectory, robot, human, **kw):  # the same trajectory checked against halved jerk limits
+        return real(trajectory, dataclasses.replace(robot, max_jerk=0.5 * robot.max_jerk), human, **kw)
+
+    monkeypatch.setattr(transfer, "verify_transfer", stricter)
+    capsys.readouterr()
+    rc = main(["plan", str(scenario), "--out", str(out), "--no-figures", "--no-baselines", "--rate-hz", "25"])
+    text = capsys.readouterr().out
+    assert rc == 3
+    assert not (out / "trajectory.csv").exists()  # the previous run's valid file is gone too: it is not this plan's
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["trajectory"]["status"] == "rejected" and not doc["trajectory"]["verification"]["success"]
+    worst = doc["trajectory"]["verification"]["violated"][0]
+    assert worst.endswith("/jerk") and "trajectory REJECTED" in text and f"violated  {worst} " in text and "at t = " in text

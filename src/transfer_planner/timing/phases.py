@@ -161,7 +161,7 @@ def derated(build: Callable[[float], Piece | MotionFailure], check: Callable[[Pi
 
 @dataclass(frozen=True, slots=True)
 class TrackingReport:
-    """How the jerk-limited tracker followed the toppra reference.
+    """How the jerk-limited motion followed its toppra reference.
 
     Attributes
     ----------

@@ -11,24 +11,35 @@ initial_preparation    approach              no       comfort configuration → 
 arm_contact            insertion             no       forearms slid along their axes under the
                                                       patient (base along world +x)
 stabilizing_hold       lift_off              yes      patient raised from the bed to the plan's knot 0
-                                                      (joint line, robot and patient together)
+                                                      (path through support poses, like the posture
+                                                      adjustment)
 stabilizing_hold       hold                  yes      at rest for ``hold_s``
-posture_adjustment     posture_adjustment    yes      the plan's path, toppra reference tracked by
-                                                      online ruckig in the path parameter
+posture_adjustment     posture_adjustment    yes      the plan's path: derated toppra reference made
+                                                      jerk-limited by a moving-average time law
 steady_movement        base_travel           yes      base translation bed → chair in the carry posture
                                                       (acceleration from ``base_travel.base_travel_limits``)
-precise_placement      set_down              yes      lowered onto the seat (joint line)
+precise_placement      set_down              yes      lowered towards the seat (path through support
+                                                      poses; as low as the arms reach within the limits)
 precise_placement      retreat               no       forearms slid out (base along world -x)
 =====================  ====================  =======  ===============================================
 
-Every segment starts and ends at rest. Carried segments are verified with the full limits
-(``verify_transfer``: robot limits on every sample, the human side on the carried samples with the
-given ``HumanLimits`` — the reference closure in ``plan``) and slowed until they pass. The base
-travel's direction is checked against the patient plane: the in-plane part is modelled (sagittal
-mechanics with the base acceleration as D'Alembert load), a part perpendicular to it (world ``x``)
-is not (no out-of-plane loads in the model): its length is reported in ``TransferResult.geometry``
-and as a warning. ``safe_stop_from(trajectory, t, robot)``: the fastest jerk-limited stop from the
-state at ``t``.
+The state-to-state segments (approach, insertion, base travel, retreat) are ruckig rest-to-rest
+motions along a joint-space line (``phases.line_motion``: every joint within its velocity,
+acceleration and jerk limit by construction). Every segment starts and ends at rest.
+
+Carried segments are verified with the full limits (``verify_transfer``: robot limits on every
+sample, the human side on the carried samples with the given ``HumanLimits`` — the reference
+closure in ``plan``) and slowed until they pass. The base travel's direction is checked against
+the patient plane: the in-plane part is modelled (sagittal mechanics with the base acceleration as
+D'Alembert load), a part perpendicular to it (world ``x``) is not (no out-of-plane loads in the
+model): its length is reported in ``TransferResult.geometry`` and as a warning.
+
+Not modelled: the mattress and the seat cushion (the forearms press into them; their forces are
+not computed), collisions of the arms with the bed, the chair or the patient, the load transfer
+from the bed to the forearms during the lift-off (the whole weight is on the forearms from its
+first sample: conservative for the contact limits).
+
+``safe_stop_from(trajectory, t, robot)``: the fastest jerk-limited stop from the state at ``t``.
 """
 
 from __future__ import annotations
@@ -220,9 +231,10 @@ class TransferSettings:
     insertion_gap_m : float
         Before insertion each forearm's tip is this far in front of the body, m.
     reference_velocity_scale, reference_acceleration_scale : float
-        Fractions of the robot's velocity / acceleration limits the toppra reference of the
-        posture adjustment may use: head-room for the jerk-limited tracker (libraries.md §4.2:
-        ~0.8 avoids the duration inflation of feeding a limit-riding reference to ruckig).
+        Fractions of the robot's velocity / acceleration limits the toppra references (posture
+        adjustment, lift-off, set-down) may use: head-room for the jerk-limiting time law, whose
+        extra jerk terms (``3 p'' ṡ s̈ + p''' ṡ³``) grow with the speed (libraries.md §4.2: ~0.8
+        avoids the duration inflation of jerk-limiting a limit-riding reference).
     reference_limit_margin : float
         Every limit the toppra reference sees is derated by this fraction (human rows included).
     derate_factor : float
@@ -292,7 +304,7 @@ class TransferResult:
     segment_info : Mapping[str, Mapping]
         Per segment: duration, the limits scale that passed verification, derating steps, ...
     tracking : TrackingReport or None
-        The posture adjustment's tracker against its toppra reference (``None`` if not reached).
+        The jerk-limited posture adjustment against its toppra reference (``None`` if not reached).
     geometry : Mapping[str, float]
         ``lift_off_m``, ``insertion_m``, ``travel_in_plane_m``, ``travel_out_of_plane_m``,
         ``set_down_m``, ``seat_gap_m`` (how far above the seat contact the set-down ends because
