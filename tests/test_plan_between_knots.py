@@ -164,6 +164,26 @@ def test_pipeline_rejects_a_plan_that_fails_between_knots(monkeypatch):
     assert "between knots" in run.describe_violation(between[0])
 
 
+def test_robust_plan_is_rejected_for_its_passive_variant():
+    """A robust plan of a cooperative patient also claims to hold if the patient turns passive; its
+    cradle carry crosses the passive hip's dead point, so that claim fails between the knots (named
+    ``@passive``), while the cooperative variants hold there."""
+    from transfer_planner.planning.variants import robust_variants
+
+    base = dataclasses.replace(problem_from_case(prepare_case(Scenario.from_mapping({}))), placement=None, n_knots=6)
+    robust = dataclasses.replace(base, variants=robust_variants(base, mu_low=0.3))
+    run = run_plan(robust, PlanSettings(n_starts=1), baselines=False, heatmap_cells=0, reference=False)
+    assert run.result.success, run.result.message
+    passive = run.between_variants["passive"]
+    assert {"human/passive/dead_point", "contact/back/friction", "contact/thigh/friction"} <= set(passive.violated)
+    assert f"{PREFIX}human/passive/dead_point@passive" in run.violated and not run.feasible
+    loads = ("contact/", "human/hip/")  # the load rows of the cooperative models hold along the path
+    for check in (run.between, *(run.between_variants[n] for n in ("mass+10%", "mass-10%", "mu_low", "pressure_low",
+                                                                   "pressure_high"))):
+        assert not [n for n in check.violated if n.startswith(loads)], check.message
+    assert "between knots" in run.describe_violation(f"{PREFIX}human/passive/dead_point@passive")
+
+
 def test_plan_cli_names_the_dead_point(tmp_path, capsys):
     rc = main(["plan", PASSIVE, "--out", str(tmp_path / "out"), "--no-figures", "--no-baselines", "--starts", "1",
                "--knots", "6", "--no-trajectory"])

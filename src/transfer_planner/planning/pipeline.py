@@ -3,7 +3,8 @@
 ``run_plan(problem, settings)`` → ``PlanRun``: the plan (``solve``), its feasibility (converged,
 no group violated beyond ``10 · tol`` scaled at the knots, and none between them on the timing
 spline: ``between.check_between_knots``, its failures in ``violated`` as
-``between_knots/<group>`` when the knots hold), the re-check with the reference closure
+``between_knots/<group>`` when the knots hold; for a robust plan also with every variant's
+model, ``between_knots/<group>@<variant>``), the re-check with the reference closure
 (``baselines.reference_check``: the reference recruitment model; the passive hip for a passive
 patient), the two baselines (``baselines.textbook_baseline``,
 ``baselines.friction_ratio_baseline``), the per-knot table (``report.knot_table``) and the
@@ -33,6 +34,7 @@ from transfer_planner.planning.report import knot_table
 from transfer_planner.planning.result import PlanResult
 from transfer_planner.planning.settings import PlanSettings
 from transfer_planner.planning.solve import solve
+from transfer_planner.planning.variants import variant_problem
 
 __all__ = ["PlanRun", "run_plan"]
 
@@ -51,11 +53,16 @@ class PlanRun:
     heatmap: ContactHeatmap | None
     timings_s: dict = field(default_factory=dict)
     between: BetweenKnotCheck | None = None
+    between_variants: dict = field(default_factory=dict)
+    """Robust plans: variant name → its ``BetweenKnotCheck`` (groups ``between_knots/<group>@<variant>``)."""
 
     def describe_violation(self, name: str) -> str:
         """``"margin m unit at knot k"`` of a violated group, or where between the knots it fails."""
-        if name.startswith(PREFIX) and self.between is not None:
-            return self.between.describe(name[len(PREFIX):])
+        if name.startswith(PREFIX):
+            group, _, variant = name[len(PREFIX):].partition("@")
+            check = self.between_variants.get(variant) if variant else self.between
+            if check is not None:
+                return check.describe(group)
         rep = self.result.constraints[name]
         return f"margin {self.violated[name]:.4g} {rep.unit} at knot {rep.worst_knot}"
 
@@ -88,13 +95,16 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
     violated = violations(result, nlp, settings.tol)
     t = time.perf_counter()
     between = check_between_knots(problem, result.optimum, tol=10 * settings.tol)
+    variants = {v.name: check_between_knots(variant_problem(problem, v), result.optimum, tol=10 * settings.tol)
+                for v in problem.variants}  # a robust plan holds for every variant along the path too
     timings["between_knots"] = time.perf_counter() - t
     if result.success and not violated:  # else infeasible already, and its squeeze is not the closure's
-        violated |= {PREFIX + name: between.margins[name] for name in between.violated}
+        for suffix, check in (("", between), *((f"@{k}", c) for k, c in variants.items())):
+            violated |= {PREFIX + name + suffix: check.margins[name] for name in check.violated}
     feasible = bool(result.success and not violated)
     t = time.perf_counter()
     table = knot_table(nlp, result)
-    table["between_knots"] = between.to_dict()
+    table["between_knots"] = between.to_dict() | ({"variants": {k: c.to_dict() for k, c in variants.items()}} if variants else {})
     ref = None
     if reference and problem.friction_ratio is None:
         ref = reference_check(nlp, result)
@@ -113,4 +123,4 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
         heat = contact_heatmap(problem, result.optimum.posture_rad, n=heatmap_cells)
         timings["heatmap"] = time.perf_counter() - t
     return PlanRun(nlp=nlp, result=result, feasible=feasible, violated=violated, table=table, reference=ref, baselines=found,
-                   heatmap=heat, timings_s=timings, between=between)
+                   heatmap=heat, timings_s=timings, between=between, between_variants=variants)

@@ -166,3 +166,10 @@ def robust_variants(problem, *, mass_fraction: float = 0.10, mu_low: float | Non
         for factor, which in zip(pressure_band, ("low", "high")):
             out.append(ModelVariant(name=f"pressure_{which}", **(nominal | {"pressure": _pressure_variant(problem, factor, which)})))
     return tuple(out)
+
+
+def variant_problem(problem, variant: ModelVariant):
+    """``problem`` as seen by one robust variant: its person, patient mode, closure weights, friction
+    and pressure model, no variants (what a plan must also hold for, e.g. between its knots)."""
+    return dataclasses.replace(problem, human=variant.human, patient_mode=variant.patient_mode, weights=variant.weights,
+                               mu=variant.mu, pressure=variant.pressure, variants=())
