@@ -117,6 +117,36 @@ def test_named_limit_states():
     assert res.steps[-1].half_width_m >= 0.4 * 0.03 > res.steps[-2].half_width_m
 
 
+def test_surface_instability_is_a_named_end_state():
+    # thin tissue (h/R 0.16) under a soft Winkler cover (Lambda 0.5): the smooth branch ends where
+    # a surface element's volume ratio collapses within one load step (J ~ 1 +- 0.05 on the
+    # branch for nu 0.49 at these pressures); the run stops there with the last stable force
+    R, E, h = 0.06, 30e3, 0.0096
+    pr = FEContactProblem(pad_radius_m=R, tissue_modulus_Pa=E, tissue_thickness_m=h, cover_thickness_m=0.006, cover_modulus_Pa=E * 0.006 / (0.5 * R))
+    res = solve_contact(pr, FEMesh(n_contact=12), FELoading(max_force_N_per_m=25 * E * R, bottom_fraction=0.4))
+    assert res.status is FEStatus.UNSTABLE and res.success
+    J = res.column("min_J")
+    assert J[-1] < J[-2] - 0.1
+    assert np.all(J[:-1] > 0.85)  # smooth branch before it
+    assert res.unstable_force_N_per_m == res.steps[-2].force_per_length_N_per_m
+    assert res.steps[-1].indentation_m < 0.35 * h and res.steps[-1].half_width_m < 0.9 * R  # before either geometric limit
+    assert 0.0 < 1.0 - res.steps[-2].min_stretch < 0.5
+
+
+def test_centre_mesh_zone():
+    from transfer_planner.pressure.fe import build_mesh
+
+    pr = FEContactProblem(pad_radius_m=0.06, tissue_modulus_Pa=30e3, tissue_thickness_m=0.02)
+    m = build_mesh(pr, FEMesh(n_contact=24, n_centre=30))
+    xs = np.unique(m.p[0])
+    dx = np.diff(xs)
+    assert np.allclose(dx[xs[:-1] < 0.3 * 0.06 - 1e-12], 0.3 * 0.06 / 30)  # centre zone: R/100
+    outer = dx[(xs[:-1] >= 0.3 * 0.06 - 1e-12) & (xs[1:] <= 1.02 * 0.06 + 1e-12)]
+    assert np.allclose(outer, outer[0]) and outer[0] == pytest.approx(1.02 * 0.06 / 24, rel=0.05)
+    with pytest.raises(InputError, match="x_centre_m"):
+        build_mesh(pr, FEMesh(n_contact=24, n_centre=30, x_centre_m=0.1))
+
+
 def test_bad_input():
     with pytest.raises(InputError, match="tissue_poisson"):
         FEContactProblem(pad_radius_m=0.06, tissue_modulus_Pa=30e3, tissue_thickness_m=0.02, tissue_poisson=0.6)

@@ -2,8 +2,8 @@
 
 Tolerances:
 * stored FE cases (held-out runs never used in the fit, shipped in data/pressure/): 3 % on peak
-  pressure — the issue's acceptance value — except thin tissue under a soft cover (5 %, see the
-  test);
+  and mean pressure, half-width and indentation — the issue's acceptance value — in every region
+  (measured: at most 1.9 %, benchmarks/bench_pressure.py);
 * CasADi vs numpy: same formulas in float64, 1e-10 relative (conventions.TOL_CASADI_NUMPY);
 * derivatives vs central finite differences (step 1e-3 N on forces of ~100 N, truncation error
   ~(h/N)² ≈ 1e-10 times a curvature of order one): 1e-6 relative;
@@ -41,26 +41,44 @@ def _stored_cases():
 
 def test_against_stored_fe_cases():
     rows = _stored_cases()
-    assert len(rows) >= 20
-    worst = {"thin_soft": 0.0, "rest": 0.0}
+    assert len(rows) >= 200
+    worst = {"peak": 0.0, "mean": 0.0, "half_width": 0.0, "indentation": 0.0}
+    n_thin_soft = n_beyond = 0
     for r in rows:
         R, E, h = float(r["pad_radius_m"]), float(r["tissue_modulus_Pa"]), float(r["tissue_thickness_m"])
         tc, Ec = float(r["cover_thickness_m"]), float(r["cover_modulus_Pa"])
         p = ContactParams(pad_radius_m=R, cover_thickness_m=tc, cover_modulus_Pa=Ec, tissue_modulus_Pa=E, tissue_thickness_m=h)
-        N = float(r["force_per_length_N_per_m"]) * L
-        cp = contact_pressure(N, L, p)
+        q = float(r["force_per_length_N_per_m"])
+        cp = contact_pressure(q * L, L, p)
+        if cp.status == PressureStatus.UNSTABLE:
+            # the model's instability onset is fitted one-sided (at or below the FE's last stable
+            # load of the training runs), so it may stop short of a held-out run's last steps
+            n_beyond += 1
+            assert q * L >= cp.limit_force_N
+            continue
         assert cp.status in (PressureStatus.OK, PressureStatus.COVER_OVERSTRAINED)
-        err = abs(cp.peak_Pa / float(r["peak_Pa"]) - 1.0)
-        key = "thin_soft" if (float(r["H"]) < 0.25 and float(r["Lambda"]) > 0.1) else "rest"
-        worst[key] = max(worst[key], err)
-        # FE half-widths carry the quantization of the contact edge (node spacing ~2 % of R on
-        # the rigid pad): 6 %
-        assert cp.half_width_m == pytest.approx(float(r["half_width_m"]), rel=0.06)
-    assert worst["rest"] <= 0.03
-    # thin tissue under a soft cover (H < 0.25, Lambda > 0.1) is the one region above 3 %:
-    # measured 4.7 % against its held-out run (whose FE load curve ended unconverged at 35 %
-    # compression); 5 % here so that a worse fit fails
-    assert worst["thin_soft"] <= 0.05
+        n_thin_soft += float(r["H"]) < 0.25 and float(r["Lambda"]) > 0.1
+        b_fe = float(r["half_width_m"])
+        for key, got, want in (("peak", cp.peak_Pa, float(r["peak_Pa"])), ("mean", cp.mean_Pa, q / (2 * b_fe)),
+                               ("half_width", cp.half_width_m, b_fe), ("indentation", cp.indentation_m, float(r["indent_over_R"]) * R)):
+            worst[key] = max(worst[key], abs(got / want - 1.0))
+    assert n_thin_soft >= 50  # the thin / soft-cover corner is covered by held-out runs
+    assert n_beyond <= 0.05 * len(rows)
+    assert max(worst.values()) <= 0.03, worst
+
+
+def test_unstable_limit_state_thin_tissue_soft_cover():
+    # thin tissue (h/R 0.17) under a soft cover (Lambda 0.6): the FE leaves its smooth branch at
+    # Q ~ 0.41 (held-out run), before wrap-around or bottoming-out; the model reports UNSTABLE there
+    R, E = 0.06, 30e3
+    p = ContactParams(pad_radius_m=R, cover_thickness_m=0.006, cover_modulus_Pa=E * 0.006 / (0.6 * R), tissue_modulus_Pa=E, tissue_thickness_m=0.17 * R)
+    Q = np.array([0.2, 0.38, 0.6])
+    cp = contact_pressure(Q * E * R * L, L, p)
+    assert cp.limit_state == PressureStatus.UNSTABLE
+    assert 0.3 <= cp.limit_force_N / (E * R * L) <= 0.413 * 1.03
+    assert all(st in (PressureStatus.OK, PressureStatus.COVER_OVERSTRAINED) for st in cp.status[:2])
+    assert cp.status[2] == PressureStatus.UNSTABLE
+    assert np.isnan(cp.peak_Pa[2]) and np.isfinite(cp.peak_Pa[:2]).all()
 
 
 def test_more_force_more_pressure_and_softer_tissue_wider():

@@ -108,7 +108,7 @@ class LayeredPressureModel:
             res = dataclasses.replace(b.nominal, peak_Pa=b.peak_low_Pa if level == "low" else b.peak_high_Pa,
                                       mean_Pa=b.mean_low_Pa if level == "low" else b.mean_high_Pa)
         status = np.asarray(res.status)
-        beyond = (status == PressureStatus.WRAP_AROUND) | (status == PressureStatus.BOTTOMED_OUT)
+        beyond = (status == PressureStatus.WRAP_AROUND) | (status == PressureStatus.BOTTOMED_OUT) | (status == PressureStatus.UNSTABLE)
         if np.any(beyond):
             peak = np.where(beyond & np.isnan(res.peak_Pa), np.inf, res.peak_Pa)
             res = dataclasses.replace(res, peak_Pa=peak if np.ndim(peak) else float(peak))

@@ -37,7 +37,7 @@ import pyarrow.parquet as pq
 
 from transfer_planner import __version__
 from transfer_planner.errors import InputError, check_range
-from transfer_planner.pressure.fe import FEContactProblem, FELoading, FEMesh, solve_contact
+from transfer_planner.pressure.fe import FEContactProblem, FELoading, FEMesh, _onset, solve_contact
 from transfer_planner.provenance import file_sha256
 
 CASES_FILE = "cases.parquet"
@@ -57,6 +57,16 @@ GRID_LAMBDA = (0.0, 0.015, 0.05, 0.15, 0.5, 1.5)
 H_RANGE = (0.125, 4.0)
 LAMBDA_RANGE = (0.0, 1.5)
 Q_MAX = 25.0  # largest load group q/(E R) computed (3000 N/m on 5 kPa tissue under a 30 mm pad is 20)
+# Extra training runs where the grid is too coarse for the fit: thin tissue under a soft cover
+# (h/R < 0.25, Lambda > 0.1), where the load curves end at a surface instability or wrap-around
+# within a short range of (H, Lambda). Added to the default (full) grid only.
+CORNER_TRAIN = tuple((H, L) for H in (0.16, 0.25) for L in (0.1, 0.27, 0.5, 0.9)) + tuple((H, L) for H in (0.125, 0.2) for L in (0.27, 0.9))
+BOTTOM_FRACTION_RUNS = 0.4  # the FE runs go on to 0.4 h; the fit and the model stop at 0.35 h (fit.BOTTOM_FRACTION)
+# A rigid pad's contact edge is resolved to about a surface node (the half-width of a small
+# contact is off by up to ~4 % at 24 elements across R, benchmarks/bench_pressure.py): rigid-pad
+# runs are computed twice, on a fine mesh of the centre (elements R/80, up to b = SWITCH_WIDTH R)
+# and on the standard mesh (beyond), and their steps are joined at b = SWITCH_WIDTH R.
+SWITCH_WIDTH = 0.4
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -71,6 +81,8 @@ class CaseDesign:
     seed : random seed of the held-out points
     n_contact : mesh elements across the pad's width (see FEMesh)
     heldout_points : extra held-out runs at given (H, Lambda) (to cover every region of the box)
+    extra_train_points : extra training runs at given (H, Lambda); None: CORNER_TRAIN if the
+        grid is the default full grid, else none
     """
 
     grid_H: tuple[float, ...] = GRID_H
@@ -79,6 +91,7 @@ class CaseDesign:
     seed: int = 0
     n_contact: int = 24
     heldout_points: tuple[tuple[float, float], ...] = ()
+    extra_train_points: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         for H in self.grid_H:
@@ -90,10 +103,20 @@ class CaseDesign:
         for H, L in self.heldout_points:
             check_range("heldout_points.H", H, H_RANGE[0], H_RANGE[1])
             check_range("heldout_points.Lambda", L, LAMBDA_RANGE[0], LAMBDA_RANGE[1])
+        for H, L in self.extra_train_points or ():
+            check_range("extra_train_points.H", H, H_RANGE[0], H_RANGE[1])
+            check_range("extra_train_points.Lambda", L, LAMBDA_RANGE[0], LAMBDA_RANGE[1])
+
+    def train_extra(self) -> tuple[tuple[float, float], ...]:
+        if self.extra_train_points is not None:
+            return self.extra_train_points
+        full = tuple(self.grid_H) == GRID_H and tuple(self.grid_Lambda) == GRID_LAMBDA
+        return CORNER_TRAIN if full else ()
 
     def points(self) -> list[tuple[str, float, float]]:
         """(split, H, Lambda) of every run."""
         pts = [("train", float(H), float(L)) for H in self.grid_H for L in self.grid_Lambda]
+        pts.extend(("train", float(H), float(L)) for H, L in self.train_extra())
         rng = np.random.default_rng(self.seed)
         for _ in range(self.n_heldout):
             H = float(np.exp(rng.uniform(math.log(H_RANGE[0]), math.log(H_RANGE[1]))))
@@ -141,15 +164,32 @@ _COLUMNS = (
     ("peak_Pa", pa.float64(), "Pa", "peak contact pressure"),
     ("half_width_m", pa.float64(), "m", "contact half-width"),
     ("force_balance", pa.float64(), "1", "|contact force - bone reaction| / contact force"),
+    ("min_J", pa.float64(), "1", "smallest volume ratio J of the tissue (quadrature points)"),
+    ("max_compressive_strain", pa.float64(), "1", "1 - smallest principal stretch of the tissue"),
+    ("mesh", pa.string(), "1", "FE mesh of the step: standard, or centre (fine centre mesh of a rigid pad, b < SWITCH_WIDTH R)"),
 )
+
+
+def case_loading(problem: FEContactProblem, **kw) -> FELoading:
+    """Load stepping of the case runs (up to Q_MAX, 0.4 h, 0.9 R or a surface instability)."""
+    return FELoading(max_force_N_per_m=Q_MAX * problem.tissue_modulus_Pa * problem.pad_radius_m, bottom_fraction=BOTTOM_FRACTION_RUNS, **kw)
 
 
 def _run_case(case_id: int, split: str, H: float, L: float, n_contact: int):
     pr = case_problem(H, L)
-    res = solve_contact(pr, FEMesh(n_contact=n_contact), FELoading(max_force_N_per_m=Q_MAX * pr.tissue_modulus_Pa * pr.pad_radius_m))
     E, R, h = pr.tissue_modulus_Pa, pr.pad_radius_m, pr.tissue_thickness_m
+    res = solve_contact(pr, FEMesh(n_contact=n_contact), case_loading(pr))
+    steps = [(s, "standard") for s in res.steps]
+    wall = res.wall_time_s
+    if L == 0.0:  # rigid pad: small contacts from a fine centre mesh (see SWITCH_WIDTH)
+        n_fine = max(4, round(40 * n_contact / 24))
+        fine = solve_contact(pr, FEMesh(n_contact=n_fine, x_fine_m=(SWITCH_WIDTH + 0.1) * R), case_loading(pr, wrap_fraction=SWITCH_WIDTH + 0.05))
+        wall += fine.wall_time_s
+        steps = [(s, "centre") for s in fine.steps if s.half_width_m < SWITCH_WIDTH * R]
+        q_end = steps[-1][0].force_per_length_N_per_m if steps else 0.0
+        steps += [(s, "standard") for s in res.steps if s.half_width_m >= SWITCH_WIDTH * R and s.force_per_length_N_per_m > q_end]
     rows = []
-    for k, s in enumerate(res.steps):
+    for k, (s, mesh_name) in enumerate(steps):
         if s.force_per_length_N_per_m <= 0.0:
             continue
         rows.append(
@@ -163,14 +203,21 @@ def _run_case(case_id: int, split: str, H: float, L: float, n_contact: int):
                 cover_thickness_m=pr.cover_thickness_m, cover_modulus_Pa=pr.cover_modulus_Pa,
                 force_per_length_N_per_m=s.force_per_length_N_per_m, peak_Pa=s.peak_Pa,
                 half_width_m=s.half_width_m, force_balance=s.force_balance,
+                min_J=s.min_J, max_compressive_strain=1.0 - s.min_stretch, mesh=mesh_name,
             )
         )
+    joined = [s for s, _ in steps]
+    wrap_q = _onset(joined, lambda st: st.half_width_m, FELoading().wrap_fraction * R)
+    bottom_q = _onset(joined, lambda st: st.indentation_m, FELoading().bottom_fraction * h)
+
+    def group(q):
+        return q / (E * R) if math.isfinite(q) else None
+
     meta = dict(
         case_id=case_id, split=split, H=H, Lambda=L, status=res.status.value, message=res.message,
-        n_steps=len(res.steps), n_dofs=res.n_dofs, wall_time_s=round(res.wall_time_s, 3),
-        Q_wrap=res.wrap_force_N_per_m / (E * R) if math.isfinite(res.wrap_force_N_per_m) else None,
-        Q_bottom=res.bottom_force_N_per_m / (E * R) if math.isfinite(res.bottom_force_N_per_m) else None,
-        Q_last=(res.steps[-1].force_per_length_N_per_m / (E * R)) if res.steps else None,
+        n_steps=len(steps), n_dofs=int(res.n_dofs), wall_time_s=round(wall, 3),
+        Q_wrap=group(wrap_q), Q_bottom=group(bottom_q), Q_unstable=group(res.unstable_force_N_per_m),
+        Q_last=(joined[-1].force_per_length_N_per_m / (E * R)) if joined else None,
     )
     return rows, meta
 
@@ -217,7 +264,7 @@ def generate_cases(out_dir: str | os.PathLike, design: CaseDesign = CaseDesign()
             design=asdict(design),
             reference=dict(pad_radius_m=REF_RADIUS_M, tissue_modulus_Pa=REF_MODULUS_PA, cover_fraction=REF_COVER_FRACTION,
                            tissue_poisson=TISSUE_POISSON, Q_max=Q_MAX),
-            loading=asdict(FELoading()),
+            loading=asdict(case_loading(case_problem(1.0, 0.0))) | dict(rigid_pad_centre_mesh=dict(switch_width=SWITCH_WIDTH, n_contact=round(40 * design.n_contact / 24), x_fine_over_R=SWITCH_WIDTH + 0.1)),
             columns=[dict(name=n, unit=u, description=d) for n, _, u, d in _COLUMNS],
             cases=metas,
             n_rows=table.num_rows,

@@ -36,8 +36,14 @@ between load steps): ``WRAP_AROUND`` when the contact half-width reaches ``wrap_
 and is never extrapolated) and ``BOTTOMED_OUT`` when the tissue under the centre is compressed
 by ``bottom_fraction`` (default 35 %) of its thickness (squeezed onto the bone: beyond that the
 neo-Hookean law with the small-strain modulus is not calibrated — real tissue stiffens strongly,
-data/tissue/README.md — and thin layers under a cover leave the stable equilibrium branch in the
-FE at 35-45 %).
+data/tissue/README.md). ``UNSTABLE`` when the solution leaves its smooth equilibrium branch: the
+smallest volume ratio J of the tissue collapses within one load step (by more than
+``instability_drop``) as a surface element under the contact buckles. It happens in thin tissue
+under a compliant (Winkler) cover from a load group q/(E R) ~ 0.4 on (h/R <= 0.32, Lambda >= 0.05),
+well before 0.35 h, and on a rigid pad near 0.35 h; the onset load moves by up to a third with the
+mesh (an imperfection-sensitive bifurcation without an intrinsic length) while the solution before
+it is mesh-converged to 0.2 % (benchmarks/bench_pressure.py). The run stops there and reports the
+last stable force as the onset (``unstable_force_N_per_m``); the step after it is kept for the record.
 """
 
 from __future__ import annotations
@@ -53,7 +59,7 @@ import scipy.sparse.linalg as spla
 from skfem import Basis, ElementQuad1, ElementQuad2, ElementVector, MeshQuad
 
 from transfer_planner.errors import InputError, check_range
-from transfer_planner.pressure.fe_material import lame_from_young, linear_elastic, neo_hookean, neo_hookean_pressure_tangent
+from transfer_planner.pressure.fe_material import _deformation, lame_from_young, linear_elastic, neo_hookean, neo_hookean_pressure_tangent
 
 MATERIALS = ("neo_hookean", "linear")
 
@@ -65,6 +71,7 @@ class FEStatus(str, Enum):
     WRAP_AROUND = "wrap_around"  # contact half-width reached wrap_fraction · R
     BOTTOMED_OUT = "bottomed_out"  # tissue compressed by bottom_fraction of its thickness
     MAX_APPROACH = "max_approach"  # reached the requested approach (explicit schedule)
+    UNSTABLE = "unstable"  # the solution left the smooth equilibrium branch (surface instability)
     NOT_CONVERGED = "not_converged"  # Newton failed even after step cutting
 
 
@@ -119,6 +126,11 @@ class FEMesh:
     n_thickness_min : at least this many elements through the thickness
     width_m : half-width W of the domain, m (default x_fine + 4 h, at least 3 R)
     subdivide : split every element into ``subdivide × subdivide`` (uniform refinement)
+    n_centre : if > 0, the part ``0 <= x <= x_centre`` of the fine zone gets its own ``n_centre``
+        uniform elements and the rest of the fine zone keeps the element size of ``n_contact``
+        (a rigid pad's contact edge is resolved to about a node; small contacts need smaller
+        elements, see the half-width study in benchmarks/bench_pressure.py)
+    x_centre_m : width of that centre zone, m (default 0.3 R)
     """
 
     n_contact: int = 24
@@ -127,9 +139,12 @@ class FEMesh:
     n_thickness_min: int = 6
     width_m: float | None = None
     subdivide: int = 1
+    n_centre: int = 0
+    x_centre_m: float | None = None
 
     def __post_init__(self) -> None:
         check_range("n_contact", self.n_contact, 2, 2000)
+        check_range("n_centre", self.n_centre, 0, 2000)
         check_range("growth", self.growth, 1.0, 3.0)
         check_range("n_thickness_min", self.n_thickness_min, 1, 1000)
         check_range("subdivide", self.subdivide, 1, 16)
@@ -150,6 +165,9 @@ class FELoading:
     wrap_fraction : WRAP_AROUND once the half-width reaches this fraction of R
     bottom_fraction : BOTTOMED_OUT once the centre indentation reaches this fraction of h
     max_steps : hard limit on the number of load steps
+    instability_drop : UNSTABLE once the smallest volume ratio J of the tissue falls by more
+        than this in one load step (on the smooth branch it changes by < 0.03 per step; a
+        surface instability collapses a surface element within one step)
     """
 
     max_force_N_per_m: float = 6000.0
@@ -160,6 +178,7 @@ class FELoading:
     wrap_fraction: float = 0.9
     bottom_fraction: float = 0.35
     max_steps: int = 120
+    instability_drop: float = 0.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -170,6 +189,8 @@ class FEStep:
     points (deformed ``x``, ``x >= 0``). ``indentation_m`` is the downward displacement of the
     tissue surface at the centre; ``approach_m`` that of the forearm core (adds the cover
     compression). ``force_balance`` = |contact force - bone reaction| / contact force.
+    ``min_J`` / ``min_stretch``: smallest volume ratio and smallest principal stretch of the
+    tissue over its quadrature points (``1 - min_stretch`` is the largest compressive strain).
     """
 
     approach_m: float
@@ -183,6 +204,7 @@ class FEStep:
     max_penetration_m: float
     min_J: float
     newton_iterations: int
+    min_stretch: float
     profile_x_m: np.ndarray = field(repr=False)
     profile_p_Pa: np.ndarray = field(repr=False)
 
@@ -210,6 +232,7 @@ class FEContactResult:
     steps: tuple[FEStep, ...]
     wrap_force_N_per_m: float  # force at which WRAP_AROUND starts (nan: not reached)
     bottom_force_N_per_m: float  # force at which BOTTOMED_OUT starts (nan: not reached)
+    unstable_force_N_per_m: float  # force of the last step on the smooth branch before UNSTABLE (nan: stable)
     n_dofs: int
     wall_time_s: float
 
@@ -260,8 +283,16 @@ def build_mesh(problem: FEContactProblem, mesh: FEMesh) -> MeshQuad:
     W = mesh.width_m if mesh.width_m is not None else max(x_fine + 4.0 * h, 3.0 * R)
     if W <= x_fine:
         raise InputError("width_m", W, f"must exceed the fine zone {x_fine:g} m")
-    xs = np.concatenate([np.linspace(0.0, x_fine, mesh.n_contact + 1), _graded(x_fine, W, dx * mesh.growth, mesh.growth)[1:]])
-    dy0 = min(dx, h / mesh.n_thickness_min)
+    if mesh.n_centre > 0:
+        xc = mesh.x_centre_m if mesh.x_centre_m is not None else 0.3 * R
+        if not 0.0 < xc < x_fine:
+            raise InputError("x_centre_m", xc, f"inside the fine zone (0, {x_fine:g}) m")
+        n_out = max(1, round((x_fine - xc) / dx))
+        fine = np.concatenate([np.linspace(0.0, xc, mesh.n_centre + 1), np.linspace(xc, x_fine, n_out + 1)[1:]])
+    else:
+        fine = np.linspace(0.0, x_fine, mesh.n_contact + 1)
+    xs = np.concatenate([fine, _graded(x_fine, W, dx * mesh.growth, mesh.growth)[1:]])
+    dy0 = min(float(np.min(np.diff(fine))), h / mesh.n_thickness_min)
     ys = h - _graded(0.0, h, dy0, mesh.growth)[::-1]
     # cap the largest element through the thickness at h / n_thickness_min
     while np.max(np.diff(ys)) > h / mesh.n_thickness_min * 1.0001:
@@ -329,7 +360,7 @@ class _Discretization:
         self.s_X = np.stack([loc[0, sx], loc[1, sy]], axis=-1)  # (ns, 2) reference positions
         self.edges = np.stack([np.arange(0, 2 * n_edges, 2), np.arange(1, 2 * n_edges + 1, 2), np.arange(2, 2 * n_edges + 2, 2)], axis=1)
         self.centre_y_dof = sy[0]
-        self.dx_contact = (mesh_spec.x_fine_m or 1.02 * problem.pad_radius_m) / (mesh_spec.n_contact * mesh_spec.subdivide)
+        self.dx_contact = float(np.min(np.diff(self.s_X[0::2, 0])))  # smallest surface element
         # element quantities on the reference configuration
         self.G = np.stack([bu.basis[a][0].grad for a in range(bu.Nbfun)])  # (18, 2, 2, ne, nq)
         self.Phi = np.stack([self.bp.basis[a][0].value for a in range(self.bp.Nbfun)])  # (4, ne, nq)
@@ -589,6 +620,7 @@ class _Solver:
     def step_result(self, delta, U, P, lam, iters, centre) -> FEStep:
         d, pr = self.d, self.problem
         Rb, _, minJ = _assemble_bulk(d, pr, U, P)
+        lam_min = _min_stretch(d, U)
         f, _, p, over, xg = _contact_terms(d, U, centre, pr.pad_radius_m, lam, self.eps, self.rigid, self.small)
         q = -2.0 * float(f[d.sy].sum())  # the pad pushes the tissue down
         q_base = 2.0 * float(Rb[d.bottom_y].sum())
@@ -597,7 +629,7 @@ class _Solver:
         xg, pg = xg[order], pg[order]
         active = np.flatnonzero(pg > 0)
         if len(active) == 0:
-            return FEStep(delta, q, q_base, 0.0, 0.0, 0.0, -float(U[d.centre_y_dof]), 0.0, 0.0, minJ, iters, xg[:0], pg[:0])
+            return FEStep(delta, q, q_base, 0.0, 0.0, 0.0, -float(U[d.centre_y_dof]), 0.0, 0.0, minJ, iters, lam_min, xg[:0], pg[:0])
         i = int(active[-1])
         # contact edge between the last loaded and the next quadrature point: extrapolate p² linearly
         x_hi = xg[i + 1] if i + 1 < len(xg) else xg[i]
@@ -629,9 +661,18 @@ class _Solver:
             max_penetration_m=pen,
             min_J=minJ,
             newton_iterations=iters,
+            min_stretch=lam_min,
             profile_x_m=xg[keep],
             profile_p_Pa=pg[keep],
         )
+
+
+def _min_stretch(d: _Discretization, U: np.ndarray) -> float:
+    """Smallest in-plane principal stretch of the tissue over its quadrature points."""
+    F, _, _ = _deformation(np.einsum("aijeq,ae->ijeq", d.G, U[d.edofs_u]))
+    C = np.einsum("kieq,kjeq->ijeq", F, F)  # right Cauchy-Green tensor
+    tr, det = C[0, 0] + C[1, 1], C[0, 0] * C[1, 1] - C[0, 1] * C[1, 0]
+    return float(np.sqrt(np.min(tr / 2 - np.sqrt(np.maximum(tr**2 / 4 - det, 0.0)))))
 
 
 def _onset(steps: list[FEStep], value, threshold: float) -> float:
@@ -669,6 +710,7 @@ def solve_contact(problem: FEContactProblem, mesh: FEMesh = FEMesh(), loading: F
     inc = loading.first_step * scale
     schedule = list(loading.approaches_m) if loading.approaches_m is not None else None
     status, message = FEStatus.MAX_APPROACH, ""
+    unstable_q = math.nan
     cuts = 0
     while len(steps) < loading.max_steps:
         target = schedule.pop(0) if schedule is not None else delta + inc
@@ -701,6 +743,12 @@ def solve_contact(problem: FEContactProblem, mesh: FEMesh = FEMesh(), loading: F
         history = [history[-1], (delta, U, P, lam)]
         st = s.step_result(delta, U, P, lam, iters, centre)
         steps.append(st)
+        if len(steps) >= 2 and pr.material != "linear" and st.min_J < steps[-2].min_J - loading.instability_drop:
+            unstable_q = steps[-2].force_per_length_N_per_m
+            status = FEStatus.UNSTABLE
+            message = (f"left the smooth branch after {unstable_q:.4g} N/m: smallest volume ratio J fell from "
+                       f"{steps[-2].min_J:.3f} to {st.min_J:.3f} in one step (surface instability)")
+            break
         if schedule is None:
             inc = min(inc * loading.step_growth, loading.max_step * scale)
         if st.half_width_m >= wrap_b:
@@ -730,6 +778,7 @@ def solve_contact(problem: FEContactProblem, mesh: FEMesh = FEMesh(), loading: F
         steps=tuple(steps),
         wrap_force_N_per_m=wrap_q,
         bottom_force_N_per_m=bottom_q,
+        unstable_force_N_per_m=unstable_q,
         n_dofs=s.d.Nu + s.d.Np,
         wall_time_s=time.perf_counter() - t0,
     )

@@ -39,6 +39,9 @@ WEIGHT_DECAY = 1e-6
 BOTTOM_FRACTION = 0.35  # BOTTOMED_OUT: centre indentation >= this fraction of h
 WRAP_FRACTION = 0.9  # WRAP_AROUND: half-width >= this fraction of R
 MAX_EXPONENT = 1.2
+J_DROP = 0.1  # = FELoading.instability_drop
+ONSET_WIDTH = 6
+ONSET_CONSERVATIVE = 10.0
 OUTPUTS = ("peak", "width", "indentation")
 
 H_BANDS = (("thin", 0.0, 0.25), ("medium", 0.25, 1.0), ("thick", 1.0, math.inf))
@@ -70,9 +73,11 @@ def clean_mask(col: dict) -> np.ndarray:
 
     A run is cut at the first step where the load stops increasing (the Newton solution left
     the equilibrium branch after step cuts), where the local load exponent d ln p0 / d ln Q
-    exceeds ``MAX_EXPONENT`` (a jump of the peak: mesh distortion at the contact edge), or where
-    the centre compression exceeds ``BOTTOM_FRACTION`` or the half-width ``WRAP_FRACTION`` of R
-    (the named limit states of the model).
+    exceeds ``MAX_EXPONENT`` (a jump of the peak: mesh distortion at the contact edge), where
+    the smallest volume ratio J of the tissue falls by more than ``J_DROP`` in one step (the
+    FE's UNSTABLE state: a surface instability, the step after it is off the smooth branch), or
+    where the centre compression exceeds ``BOTTOM_FRACTION`` or the half-width ``WRAP_FRACTION``
+    of R (the named limit states of the model).
     """
     keep = np.zeros(len(col["Q"]), dtype=bool)
     for cid in np.unique(col["case_id"]):
@@ -87,6 +92,8 @@ def clean_mask(col: dict) -> np.ndarray:
                     break
                 slope = math.log(col["peak_over_E"][i] / col["peak_over_E"][prev]) / math.log(col["Q"][i] / col["Q"][prev])
                 if slope > MAX_EXPONENT:
+                    break
+                if "min_J" in col and col["min_J"][i] < col["min_J"][prev] - J_DROP:
                     break
             keep[i] = True
             prev = i
@@ -120,6 +127,72 @@ def _train_mlp(X: np.ndarray, Y: np.ndarray, width: int, seed: int) -> dict:
         "y_mean": ym.tolist(),
         "y_std": ysd.tolist(),
     }
+
+
+def run_ends(col: dict, keep: np.ndarray) -> list[dict]:
+    """Per FE run: (H, Lambda), the last kept load and whether the run ended at a surface
+    instability (``unstable``: its clean curve was cut by the J drop, before either named limit)."""
+    out = []
+    for cid in np.unique(col["case_id"]):
+        idx = np.flatnonzero(col["case_id"] == cid)
+        idx = idx[np.argsort(col["step"][idx])]
+        k = idx[keep[idx]]
+        if len(k) == 0:
+            continue
+        last = k[-1]
+        nxt = idx[idx > last]
+        unstable = bool(
+            len(nxt) and "min_J" in col and col["min_J"][nxt[0]] < col["min_J"][last] - J_DROP
+            and col["indent_over_h"][nxt[0]] <= BOTTOM_FRACTION and col["b_over_R"][nxt[0]] <= WRAP_FRACTION
+        )
+        out.append(dict(case_id=int(cid), split=str(col["split"][last]), H=float(col["H"][last]), Lambda=float(col["Lambda"][last]),
+                        Q_end=float(col["Q"][last]), unstable=unstable))
+    return out
+
+
+def _train_onset(ends: list[dict], spec: dict, width: int = ONSET_WIDTH, seed: int = 0) -> dict:
+    """Fit ``ln Q_unstable(v', w')``: the load group where the FE leaves the smooth branch.
+
+    A tanh MLP 2-width-1 with a one-sided loss: at runs that ended unstable the fit is pulled
+    to their last stable load, ``ONSET_CONSERVATIVE`` times harder from above than from below
+    (the onset is imperfection-sensitive, ~10 % scatter between neighbouring runs, and the model
+    must not claim loads the FE did not reach); at every other run it is only pushed above the
+    run's last kept load (its data must stay inside the model's range).
+    """
+    import torch
+
+    torch.manual_seed(seed)
+    H = np.array([e["H"] for e in ends])
+    L = np.array([e["Lambda"] for e in ends])
+    v, w = B.group_features(H, L, spec)
+    X = torch.tensor(np.stack([v, w], 1))
+    t = torch.tensor(np.log([e["Q_end"] for e in ends]))
+    uns = torch.tensor([e["unstable"] for e in ends])
+    net = torch.nn.Sequential(torch.nn.Linear(2, width), torch.nn.Tanh(), torch.nn.Linear(width, 1)).double()
+    with torch.no_grad():
+        net[2].bias.fill_(float(t.max()) + 0.5)
+    opt = torch.optim.LBFGS(net.parameters(), lr=1.0, max_iter=3000, tolerance_grad=1e-12, tolerance_change=1e-14,
+                            history_size=50, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        f = net(X)[:, 0]
+        above = torch.relu(f - t) ** 2
+        below = torch.relu(t - f) ** 2
+        loss = torch.where(uns, ONSET_CONSERVATIVE * above + below, below).mean()
+        loss = loss + 1e-5 * sum((p**2).sum() for n, p in net.named_parameters() if "weight" in n)
+        loss.backward()
+        return loss
+
+    opt.step(closure)
+    layers = [m for m in net if isinstance(m, torch.nn.Linear)]
+    return {"W": [m.weight.detach().numpy().tolist() for m in layers], "b": [m.bias.detach().numpy().tolist() for m in layers]}
+
+
+def onset_eval(net: dict, v, w):
+    """``ln Q_unstable`` of the onset net at scaled group features (numpy)."""
+    z = np.tanh(np.stack(np.broadcast_arrays(np.asarray(v, float), np.asarray(w, float)), -1) @ np.asarray(net["W"][0]).T + np.asarray(net["b"][0]))
+    return (z @ np.asarray(net["W"][1]).T + np.asarray(net["b"][1]))[..., 0]
 
 
 def mlp_eval(nets: list[dict], t, v, w) -> np.ndarray:
@@ -186,6 +259,28 @@ def fit_cases(cases_path, width: int = WIDTH, n_nets: int = N_NETS) -> FitResult
         q_lo=Q_LO, min_width=MIN_WIDTH, H_range=list(H_RANGE), Lambda_range=list(LAMBDA_RANGE),
         wrap_fraction=WRAP_FRACTION, bottom_fraction=BOTTOM_FRACTION,
     )
+    keep = clean_mask(col)
+    ends = run_ends(col, keep)
+    train_ends = [e for e in ends if e["split"] == "train"]
+    if any(e["unstable"] for e in train_ends):
+        spec["onset_net"] = _train_onset(train_ends, spec)
+        onset = {}
+        for label in ("train", "heldout"):
+            es = [e for e in ends if e["split"] == label]
+            if not es:
+                continue
+            f = np.exp(onset_eval(spec["onset_net"], *B.group_features(np.array([e["H"] for e in es]), np.array([e["Lambda"] for e in es]), spec)))
+            r = np.array([e["Q_end"] for e in es])
+            u = np.array([e["unstable"] for e in es])
+            onset[label] = dict(
+                n_unstable=int(u.sum()),
+                # unstable runs: model onset / FE onset - 1 (> 0: the model claims loads the FE did not reach)
+                unstable_max_over=float(np.max(f[u] / r[u] - 1.0, initial=-1.0)), unstable_max_under=float(np.max(1.0 - f[u] / r[u], initial=0.0)),
+                # stable runs whose kept data the onset limit cuts off (fraction of the run's last load)
+                stable_cut=float(np.max(np.where(~u, 1.0 - f / r, 0.0), initial=0.0)),
+                runs=[dict(H=e["H"], Lambda=e["Lambda"], Q_end=e["Q_end"], unstable=e["unstable"], Q_onset_model=float(x)) for e, x in zip(es, f)],
+            )
+        spec["onset_errors"] = onset
     P = mlp_eval(spec["nets"], t, v, w)
     pred_all = {name: P[:, k] for k, name in enumerate(OUTPUTS)}
 

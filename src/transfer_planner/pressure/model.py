@@ -23,8 +23,11 @@ features of :mod:`.basis`; see :mod:`.fit`). ``Q`` is regularised as
 CasADi iterate); numpy reports ``N <= 0`` as NO_CONTACT with zeros.
 
 Limit states (never extrapolated): where the model's own half-width reaches 0.9 R
-(WRAP_AROUND: wider than the round pad allows) or its centre indentation reaches 0.35 h
-(BOTTOMED_OUT: squeezed onto the bone), numpy returns NaN with the status;
+(WRAP_AROUND: wider than the round pad allows), its centre indentation reaches 0.35 h
+(BOTTOMED_OUT: squeezed onto the bone), or the load reaches the fitted onset of the FE's
+surface instability (UNSTABLE: thin tissue under a compliant cover, from Q ~ 0.4, where the FE
+solution leaves its smooth branch, see :mod:`.fe`; ``onset_net`` of the JSON, a one-sided fit
+that stays at or below the FE's last stable load), numpy returns NaN with the status;
 ``limit_force_N`` gives the force at which the first of them starts. CasADi expressions stay
 smooth there, so the planner must keep ``N <= limit_force_N`` (or constrain ``half_width_m`` and
 ``indentation_m`` directly).
@@ -66,6 +69,7 @@ class PressureStatus(IntEnum):
     WRAP_AROUND = 3  # contact half-width reached the wrap fraction of R: wider than the pad allows
     BOTTOMED_OUT = 4  # tissue squeezed onto the bone (centre indentation >= bottom fraction of h)
     COVER_OVERSTRAINED = 5  # peak cover compression > COVER_STRAIN_LIMIT of its thickness
+    UNSTABLE = 6  # past the load where the FE reference leaves its smooth branch (surface instability)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -234,7 +238,26 @@ def _evaluate(m: FastPressureModel, nets, Q, E: float, R: float):
     return peak, b, ind, Q * E * R / (2.0 * b)
 
 
-def _limit(m: FastPressureModel, nets, H: float) -> tuple[float, PressureStatus]:
+def onset_load(m: FastPressureModel, H: float, Lam: float) -> float:
+    """Load group where the FE reference becomes unstable (inf if the model has no onset fit)."""
+    s = m.spec
+    if "onset_net" not in s:
+        return math.inf
+    v, w = (min(max(float(x), -1.0), 1.0) for x in B.group_features(H, Lam, s))
+    net = s["onset_net"]
+    z = np.tanh(np.asarray(net["W"][0]) @ np.array([v, w]) + np.asarray(net["b"][0]))
+    return math.exp(float((np.asarray(net["W"][1]) @ z + np.asarray(net["b"][1]))[0]))
+
+
+def _limit(m: FastPressureModel, nets, H: float, Lam: float = 0.0) -> tuple[float, PressureStatus]:
+    """Load group at which the first limit state starts: UNSTABLE, or wrap-around / bottoming-out
+    (bisection; the outputs grow with Q)."""
+    q_lim, state = _limit_geometric(m, nets, H)
+    q_on = onset_load(m, H, Lam)
+    return (q_on, PressureStatus.UNSTABLE) if q_on < q_lim else (q_lim, state)
+
+
+def _limit_geometric(m: FastPressureModel, nets, H: float) -> tuple[float, PressureStatus]:
     """Load group at which wrap-around or bottoming-out starts (bisection; the outputs grow with Q)."""
     s = m.spec
     q = np.exp(np.linspace(s["u_lo"], s["u_max"], 400))
@@ -318,7 +341,7 @@ def _limit_cached(m: FastPressureModel, H: float, Lam: float):
     if key not in _LIMITS:
         if len(_LIMITS) > 4096:
             _LIMITS.clear()
-        _LIMITS[key] = _limit(m, m.collapse(H, Lam), H)
+        _LIMITS[key] = _limit(m, m.collapse(H, Lam), H, Lam)
     return _LIMITS[key]
 
 
