@@ -235,21 +235,19 @@ def fir_time_law(reference, tau: float, dt: float):
 
 
 def path_distance(path, q_robot, n: int = 4001) -> float:
-    """Largest distance (max-norm over the robot joints, rad or m) of samples ``q_robot`` (n, n_robot)
+    """Largest distance (max-norm over the robot joints, rad or m) of samples ``q_robot`` (m, n_robot)
     from the path's robot block, measured against the polyline through ``n`` path points."""
     rb = path.layout.robot
     P = path(np.linspace(0.0, 1.0, n), 0)[:, rb]
-    worst = 0.0
-    for x in np.atleast_2d(q_robot):
-        k = int(np.argmin(np.max(np.abs(P - x), axis=1)))
-        best = np.inf
-        for a, b in ((max(k - 1, 0), k), (k, min(k + 1, n - 1))):
-            seg = P[b] - P[a]
-            L = float(seg @ seg)
-            u = 0.0 if L == 0 else float(np.clip((x - P[a]) @ seg / L, 0.0, 1.0))
-            best = min(best, float(np.max(np.abs(P[a] + u * seg - x))))
-        worst = max(worst, best)
-    return worst
+    X = np.atleast_2d(q_robot)
+    k = np.array([int(np.argmin(np.max(np.abs(P - x), axis=1))) for x in X])
+    best = np.full(X.shape[0], np.inf)
+    for a, b in ((np.maximum(k - 1, 0), k), (k, np.minimum(k + 1, n - 1))):
+        seg = P[b] - P[a]
+        L = np.einsum("ij,ij->i", seg, seg)
+        u = np.clip(np.einsum("ij,ij->i", X - P[a], seg) / np.where(L > 0, L, 1.0), 0.0, 1.0)
+        best = np.minimum(best, np.max(np.abs(P[a] + u[:, None] * seg - X), axis=1))
+    return float(np.max(best, initial=0.0))
 
 
 def path_piece(reference, s, sd, sdd, dt: float) -> tuple[Piece, TrackingReport]:
@@ -344,7 +342,7 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
     if local:  # redundancy criterion: distance to q_base, the only start (continuation along a motion)
         near = MappingProxyType({**robot.configurations, _NEAR: np.asarray(q_base, float)})
         robot = dataclasses.replace(robot, configurations=near)
-        settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=1, comfort=_NEAR)
+        settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=1, comfort=_NEAR, max_iter=60)
     # solve_pad_ik takes the supports in the robot (base_link) frame of q_base's base pose
     p_b, R_b = frame_poses(robot, np.asarray(q_base, float), [robot.base_frame])[robot.base_frame]
     supports = {s: R_b.T @ (t[s][0] - p_b) for s in SIDES}
@@ -354,14 +352,31 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
                         settings=settings)
 
 
-def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: float = 0.02, tol_m: float = 0.002,
+def _base_shift(human, robot, frame, q, qh) -> float | None:
+    """World-x base step (m) putting both contacts on their pads (between the pad ends) at ``q``;
+    ``None`` when no single step can (one pad too far forward, the other too far back)."""
+    t = pad_targets(human, robot, frame, qh)
+    poses = frame_poses(robot, q, [robot.pads[s].frame for s in SIDES])
+    lo, hi = -math.inf, math.inf
+    for s in SIDES:
+        half = 0.5 * robot.pads[s].length_m - 1e-3
+        along = float(poses[robot.pads[s].frame][0][0] - t[s][2][0])
+        lo, hi = max(lo, -half - along), min(hi, half - along)
+    if lo > hi:
+        return None
+    return 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
+
+
+def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: float = 0.02, tol_m: float = 0.005,
                  max_joint_step: float = 0.2, accept: Callable | None = None):
     """Support poses lowering the patient from ``qh_top`` (robot at ``q_top``) by up to ``drop_m`` (m).
 
     Continuation: each pose is the support pose nearest to the previous one (``support_ik(local=True)``:
     one IK branch, the least joint motion, so the joint path is short and smooth; a solution moving
     a joint by more than ``max_joint_step`` (rad or m) per ``step_m`` is another branch and counts
-    as a failure). ``accept(q, qh) -> str``: a further test of each pose (e.g. the static limits at
+    as a failure). Where a contact would leave its pad's end the base steps along the forearms
+    (world ``x``; the pads keep their place under the patient, the robot moves behind them) by the
+    least that keeps both contacts on their pads. ``accept(q, qh) -> str``: a further test of each pose (e.g. the static limits at
     rest); a non-empty reason makes it a failure too., in steps of at most ``step_m`` (at least three steps). A
     failed step is skipped when one of the next two succeeds (the solver's local minima are
     sporadic); after three failures in a row, or a failure at the full drop, the largest reachable
@@ -389,6 +404,7 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
         return qh
 
     drops, qs, message = [0.0], [np.asarray(q_top, float)], ""
+    bx = int(robot.group_indices("base")[0])
 
     margins = []
 
@@ -396,8 +412,8 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
         """The support pose nearest to the previous one, the contact at the planner's pad margin or, if
         that cannot be held, anywhere on the pad; a solution that jumps is a miss."""
         limit = max_joint_step * max(1.0, (d - drops[-1]) / step_m)
-        r = None
-        for margin in (frame.placement.pad_margin_m, 0.0):
+        r = jumped = None
+        for margin in (frame.placement.pad_margin_m, 0.0)[1 if margins and margins[-1] == 0.0 else 0:]:
             r = support_ik(human, robot, frame, lowered(d), qs[-1], diagnose=False, local=True, pad_margin_m=margin)
             jump = float(np.max(np.abs(r.q - qs[-1])))
             if r.success and jump <= limit:
@@ -407,8 +423,28 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
                 margins.append(margin)
                 return r
             if r.success:
-                r = dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
-        return r
+                jumped = dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
+        # the contacts would leave the pads' ends: step the base along the forearms (world x) by the
+        # least that brings both back on the pads, and solve again from there
+        prev = qs[-1]
+        for _ in range(2):
+            shift = _base_shift(human, robot, frame, r.q, lowered(d))
+            if shift is None or abs(shift) < 1e-6:
+                break
+            start = prev.copy()
+            start[bx] = r.q[bx] + shift
+            r = support_ik(human, robot, frame, lowered(d), start, diagnose=False, local=True, pad_margin_m=0.0)
+            jump = float(np.max(np.abs(r.q - qs[-1])))
+            if r.success and jump <= limit:
+                why = accept(r.q, lowered(d)) if accept is not None else ""
+                if why:
+                    return dataclasses.replace(r, success=False, message=why)
+                margins.append(0.0)
+                return r
+        if r.success:  # solved, but only by jumping
+            jump = float(np.max(np.abs(r.q - qs[-1])))
+            return dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
+        return jumped if jumped is not None else r
 
     if drop_m > 1e-6:
         n = max(3, int(math.ceil(drop_m / step_m)))
