@@ -45,7 +45,8 @@ TRAJECTORY_FILE = "trajectory.csv"
 def register(subparsers) -> None:
     p = subparsers.add_parser("plan", help="plan the lift: contacts, posture path and robot joints minimizing peak back pressure")
     p.add_argument("scenario", help="YAML scenario file (scenarios/README.md)")
-    p.add_argument("--out", required=True, help="folder for plan.json, resolved_scenario.yaml and the figures (created on success)")
+    p.add_argument("--out", required=True, help="folder for plan.json, resolved_scenario.yaml, trajectory.csv and the figures "
+                                                     "(created on success)")
     p.add_argument("--warm-start", metavar="PLAN_JSON", help="start IPOPT from a previous plan.json of the same shape (knots, robot)")
     p.add_argument("--robust", action="store_true", help="one plan for every model variant (mass +-10 %%, mu_low, other patient "
                                                          "mode, pressure band); same as plan.robust: true")
@@ -53,7 +54,7 @@ def register(subparsers) -> None:
                                                               "(default plan.n_knots)")
     p.add_argument("--starts", type=_int_arg, metavar="N", help="deterministic IPOPT cold starts, 1-64 (default solver.n_starts)")
     p.add_argument("--no-baselines", action="store_true", help="skip the textbook and friction-ratio baselines (faster re-planning)")
-    p.add_argument("--no-figures", action="store_true", help="write plan.json and resolved_scenario.yaml only")
+    p.add_argument("--no-figures", action="store_true", help="no PNG figures (plan.json, resolved_scenario.yaml and trajectory.csv only)")
     p.add_argument("--no-trajectory", action="store_true", help="skip the time-parameterized transfer (trajectory.csv and its "
                                                                 "figures): faster re-planning")
     p.add_argument("--rate-hz", type=float, metavar="HZ", help="control rate of trajectory.csv, 10-2000 Hz (default "

@@ -282,6 +282,7 @@ class TransferSettings:
 class TransferStatus(enum.Enum):
     OK = "ok"
     NO_ROBOT = "no_robot"
+    UNSUPPORTED = "unsupported"
     IK_FAILED = "ik_failed"
     RETIME_FAILED = "retime_failed"
     BASE_TRAVEL_INFEASIBLE = "base_travel_infeasible"
@@ -511,6 +512,10 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
 
     last_offset = [0.0]
 
+    yaw = float(optimum.q_robot[0][int(base[2])]) if base.size > 2 else 0.0
+    if abs(yaw) > 1e-9:
+        return _fail(TransferStatus.UNSUPPORTED, f"the plan's base is yawed by {math.degrees(yaw):.2f} deg: the support-pose IK "
+                     "aligns the forearms with the base's x axis, the planner with world x (a yawed base is not supported yet)")
     qh0, qhK = _knot_q(optimum, 0), _knot_q(optimum, -1)
     q0, qK = np.asarray(optimum.q_robot[0], float), np.asarray(optimum.q_robot[-1], float)
 
