@@ -165,13 +165,22 @@ def test_pipeline_rejects_a_plan_that_fails_between_knots(monkeypatch):
 
 
 def test_robust_plan_is_rejected_for_its_passive_variant():
-    """A robust plan of a cooperative patient also claims to hold if the patient turns passive; its
-    cradle carry crosses the passive hip's dead point, so that claim fails between the knots (named
-    ``@passive``), while the cooperative variants hold there."""
-    from transfer_planner.planning.variants import robust_variants
+    """The robust set leaves out the passive variant of a cradle carry (a passive hip cannot pass the
+    dead point) and says so; the robust plan of the rest holds between the knots. Given a passive
+    variant all the same, its claim fails between the knots (named ``@passive``) while the
+    cooperative variants hold there."""
+    from transfer_planner.planning.variants import ModelVariant, robust_variants
 
     base = dataclasses.replace(problem_from_case(prepare_case(Scenario.from_mapping({}))), placement=None, n_knots=6)
-    robust = dataclasses.replace(base, variants=robust_variants(base, mu_low=0.3))
+    variants = robust_variants(base, mu_low=0.3)
+    assert "passive" not in [v.name for v in variants]
+    run = run_plan(dataclasses.replace(base, variants=variants), PlanSettings(n_starts=1), baselines=False,
+                   heatmap_cells=0, reference=False)
+    assert run.feasible, run.violated
+    assert any("without a passive variant" in w for w in run.result.warnings), run.result.warnings
+    passive = ModelVariant(name="passive", human=base.human, patient_mode="passive", weights=base.weights, mu=base.mu,
+                           pressure=base.pressure)
+    robust = dataclasses.replace(base, variants=(*variants, passive))
     run = run_plan(robust, PlanSettings(n_starts=1), baselines=False, heatmap_cells=0, reference=False)
     assert run.result.success, run.result.message
     passive = run.between_variants["passive"]

@@ -55,6 +55,18 @@ def human_problem(robot_problem):
     return dataclasses.replace(robot_problem, placement=None)
 
 
+def _robust_with_passive(problem):
+    """The robust set with a passive variant even where the cradle carry makes it impossible
+    (``variants.passive_carry_possible``): the NLP's passive rows are exercised all the same."""
+    from transfer_planner.planning.variants import ModelVariant, robust_variants
+
+    variants = list(robust_variants(problem, mu_low=0.3))
+    assert "passive" not in [v.name for v in variants]  # left out: a passive hip cannot pass the dead point
+    passive = ModelVariant(name="passive", human=problem.human, patient_mode="passive", weights=problem.weights,
+                           mu=problem.mu, pressure=problem.pressure)
+    return dataclasses.replace(problem, variants=tuple(variants[:3] + [passive] + variants[3:]))
+
+
 @pytest.fixture(scope="module")
 def robot_solution(robot_problem):
     nlp = build_nlp(robot_problem)
@@ -142,10 +154,7 @@ def test_structured_hessian_equals_casadi_ad(robot_problem, human_problem, case)
     robot problem and for a robust one (several models, epigraph rows)."""
     import casadi as ca
 
-    from transfer_planner.planning.variants import robust_variants
-
-    problem = robot_problem if case == "robot" else dataclasses.replace(
-        human_problem, variants=robust_variants(human_problem, mu_low=0.3))
+    problem = robot_problem if case == "robot" else _robust_with_passive(human_problem)
     nlp = build_nlp(problem)
     x = _seeded_point(nlp)
     lam_g = np.random.default_rng(5).normal(size=len(nlp.lbg))
@@ -349,9 +358,7 @@ def test_robust_plan_holds_for_every_variant(human_problem):
     """Robust mode: every variant's constraints hold (numpy re-check per model), the objective is
     the worst model's peak back pressure, and on the nominal model the robust plan is no better
     than the nominal optimum (it solves a more constrained problem)."""
-    from transfer_planner.planning.variants import robust_variants
-
-    robust = dataclasses.replace(human_problem, variants=robust_variants(human_problem, mu_low=0.3))
+    robust = _robust_with_passive(human_problem)
     assert [v.name for v in robust.variants] == ["mass+10%", "mass-10%", "mu_low", "passive", "pressure_low", "pressure_high"]
     nlp = build_nlp(robust)
     # the pressure-band variants share the nominal loads: only their pressure rows are added

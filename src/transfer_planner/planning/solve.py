@@ -112,6 +112,13 @@ def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_st
             notes.append("passive patient: every contact in bounds puts the start posture and the carry hip range on opposite "
                          "sides of the hip's dead point (hip and contacts collinear), which a passive hip cannot be carried "
                          "through (human/passive/dead_point, planning.nlp)")
+    if (problem.variants and problem.patient_mode == "cooperative" and problem.friction_ratio is None
+            and not any(v.patient_mode == "passive" for v in problem.variants)):
+        from transfer_planner.planning.variants import passive_carry_possible
+
+        if not passive_carry_possible(problem):
+            notes.append("robust plan without a passive variant: a passive hip cannot be carried past the hip's dead point "
+                         "into this carry range (human/passive/dead_point), so the robust plan covers a cooperative patient only")
     if warm_start is not None:
         data = warm_start.warm_start_data() if isinstance(warm_start, PlanResult) else warm_start
         try:

@@ -131,6 +131,19 @@ def _pressure_variant(problem, factor: float, which: str) -> Any:
                      "the pressure band variant needs the hertz model (effective modulus) or a banded model (layered)")
 
 
+def passive_carry_possible(problem: Any) -> bool:
+    """Whether a passive patient can be carried from the start to some allowed carry posture at all.
+
+    A passive hip cannot pass the dead point where the hip and both contacts are collinear
+    (``planning.nlp.dead_point_reachable``); when every contact in bounds puts the start and the
+    carry hip range on opposite sides of it, the passive variant is left out of the robust set
+    (``planning.solve`` says so in the plan's warnings) instead of making every robust plan infeasible.
+    """
+    from transfer_planner.planning.nlp import dead_point_reachable
+
+    return dead_point_reachable(problem)
+
+
 def robust_variants(problem, *, mass_fraction: float = 0.10, mu_low: float | None = 0.3,
                     other_mode: bool = True, pressure_band: tuple[float, float] | None = (0.7, 1.3)) -> tuple[ModelVariant, ...]:
     """The robust set around ``problem``'s nominal model (see the module docstring).
@@ -160,7 +173,7 @@ def robust_variants(problem, *, mass_fraction: float = 0.10, mu_low: float | Non
         out.append(ModelVariant(name="mu_low", **(nominal | {"mu": float(mu_low)})))
     if other_mode:
         mode = "passive" if problem.patient_mode == "cooperative" else "cooperative"
-        if mode == "passive" or problem.weights is not None:
+        if (mode == "passive" and passive_carry_possible(problem)) or (mode == "cooperative" and problem.weights is not None):
             out.append(ModelVariant(name=mode, **(nominal | {"patient_mode": mode})))
     if pressure_band is not None:
         for factor, which in zip(pressure_band, ("low", "high")):
