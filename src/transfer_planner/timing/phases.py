@@ -61,6 +61,8 @@ from transfer_planner.timing.limits import HumanLimits, PathLayout
 from transfer_planner.timing.segments import JerkLimits, SegmentPlanner
 
 _EPS = 1e-12
+_LIMIT_ROOM = 0.01
+"""Joint-range margin (rad or m) of the continuation IK, room for the spline between its poses."""
 _NEAR = "_near"
 """Name of the temporary configuration the continuation IK stays close to."""
 
@@ -341,7 +343,11 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
     settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=n_starts)
     if local:  # redundancy criterion: distance to q_base, the only start (continuation along a motion)
         near = MappingProxyType({**robot.configurations, _NEAR: np.asarray(q_base, float)})
-        robot = dataclasses.replace(robot, configurations=near)
+        # joint ranges narrowed by _LIMIT_ROOM: the spline through these poses may bulge a little between them
+        room = np.minimum(_LIMIT_ROOM, 0.25 * (robot.upper - robot.lower))
+        q0 = np.clip(np.asarray(q_base, float), robot.lower + room, robot.upper - room)
+        robot = dataclasses.replace(robot, configurations=near, lower=robot.lower + room, upper=robot.upper - room)
+        q_base = np.where(np.isin(np.arange(robot.n_dof), robot.group_indices("base")), q_base, q0)
         settings = IKSettings(diagnose=diagnose, pad_margin_m=margin, n_starts=1, comfort=_NEAR, max_iter=60)
     # solve_pad_ik takes the supports in the robot (base_link) frame of q_base's base pose
     p_b, R_b = frame_poses(robot, np.asarray(q_base, float), [robot.base_frame])[robot.base_frame]
