@@ -557,6 +557,19 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
                 return drops[:1], q[:1], qh[:1], f"at rest between support poses: {rep.message}", None
             off = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
             if off <= settings.pad_tolerance_m:
+                # the IK poses are exact but not smooth (active limits switch, the base steps): a spline
+                # through every 2nd-4th of them is smoother (less jerk) while the pads stay within tolerance
+                for k in (4, 3, 2):
+                    idx = sorted(set(range(0, drops.size, k)) | {drops.size - 1})
+                    if len(idx) < 3 or len(idx) == drops.size:
+                        continue
+                    sub = geometric_path(q[idx], qh[idx])
+                    P = sub(ss)
+                    rest = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout,
+                                          human)
+                    off_k = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
+                    if rest.success and off_k <= settings.pad_tolerance_m:
+                        return drops[idx], q[idx], qh[idx], why, sub
                 return drops, q, qh, why, path
         return drops, q, qh, f"{name}: the pads leave the patient by {off * 1e3:.1f} mm between support poses 5 mm apart " \
                              f"(tolerance {settings.pad_tolerance_m * 1e3:g} mm)", None
@@ -635,7 +648,7 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
                 return None, "", tracking
             first = first or rep.message
             if rep.violated[0].endswith("/jerk"):
-                widen *= 1.5
+                widen *= 1.25
             else:
                 vs, as_ = vs * settings.derate_factor, as_ * settings.derate_factor**2
                 margin, rt = min(0.5, margin + 0.05), None
