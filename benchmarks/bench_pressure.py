@@ -5,13 +5,19 @@ Run: ``OMP_NUM_THREADS=1 python benchmarks/bench_pressure.py [--quick] [--cases 
 held-out table shipped in ``data/pressure``). Prints every number the README quotes:
 
 1. mesh convergence of the FE reference (peak pressure, half-width) for the back's nominal case;
+   the half-width of a rigid pad's small contacts on the standard mesh, the fine centre mesh the
+   case runs use (b < 0.4 R) and a 2x finer reference; the surface-instability onset (UNSTABLE)
+   and the solution before it on several meshes;
 2. the limit checks: hyperelastic -> linear at small load (<= 2 %), Hertz for a thick layer at
    small load (<= 3 %), thin-layer asymptotics (compressible -> Winkler, incompressible bonded ->
    thin-layer solution, <= 5 %), force balance (<= 1e-6), and the Winkler cover model against an
    FE of an elastic foam-like (nu = 0) cover layer;
 3. the fast model's error table against held-out FE runs, per region of the box;
 4. evaluation cost: numpy samples/s, CasADi Hessian time per call against Hertz in the same run;
-5. the default case (male 1.75 m, 70 kg; forces' default loads) with its band, against Hertz.
+5. the default case (male 1.75 m, 70 kg; forces' default loads) with its band, against Hertz;
+6. sensitivity of the FE peak pressure to the tissue Poisson ratio (0.45-0.499; the model fixes 0.49);
+7. the silicone cover's Winkler conversion (``effective_cover_modulus``) against an FE of the cover
+   as its own elastic body (bonded, nu 0.49, pressed by the rigid pad; the tissue side taken rigid).
 """
 
 from __future__ import annotations
@@ -26,10 +32,11 @@ import casadi as ca
 import numpy as np
 
 from transfer_planner.pressure.band import fixed_pad_band, pressure_band, region_band
+from transfer_planner.pressure.cases import case_loading, case_problem
 from transfer_planner.pressure.fe import FEContactProblem, FELoading, FEMesh, solve_contact
 from transfer_planner.pressure.fit import H_BANDS, L_BANDS
 from transfer_planner.pressure.hertz import DEFAULT_BACK, DEFAULT_THIGH, PressureRegion, line_contact_pressure
-from transfer_planner.pressure.model import ContactParams, PressureStatus, casadi_function, contact_pressure, load_model
+from transfer_planner.pressure.model import ContactParams, PressureStatus, casadi_function, contact_pressure, effective_cover_modulus, load_model
 
 
 def convergence(quick: bool) -> None:
@@ -48,6 +55,73 @@ def convergence(quick: bool) -> None:
         print(f"  {label}:  n_contact  dofs   peak kPa  (vs finest)   b mm  (vs finest)   indent mm   wall s")
         for n, nd, p, b, d, w in rows:
             print(f"    {n:8d} {nd:7d} {p * 1e-3:9.3f} {100 * (p / ref[2] - 1):+8.3f} % {b * 1e3:8.2f} {100 * (b / ref[3] - 1):+7.2f} % {d * 1e3:9.3f} {w:8.1f}")
+
+
+def half_width_study() -> None:
+    print("\n## 1b. Rigid-pad half-width of small contacts vs mesh (R 60 mm, E 30 kPa; relative to elements of R/160 over 0.4 R)")
+    Qs = (0.005, 0.01, 0.02, 0.04, 0.07)
+    for H in (4.0, 0.2):
+        pr = case_problem(H, 0.0)
+        E, R = pr.tissue_modulus_Pa, pr.pad_radius_m
+        load = FELoading(max_force_N_per_m=0.08 * E * R)
+        meshes = (("standard: 24 over 1.02 R (R/24)", FEMesh(n_contact=24)),
+                  ("case centre mesh: 40 over 0.5 R (R/80)", FEMesh(n_contact=40, x_fine_m=0.5 * R)),
+                  ("reference: 64 over 0.4 R (R/160)", FEMesh(n_contact=64, x_fine_m=0.4 * R)))
+        runs = [(name, solve_contact(pr, m, load)) for name, m in meshes]
+        ref = runs[-1][1]
+        ref_b = ", ".join(f"{ref.at_force(q * E * R, 'half_width_m') / R:.4f}" for q in Qs)
+        print(f"  h/R {H}:  Q = {', '.join(str(q) for q in Qs)};  reference b/R = {ref_b}")
+        for name, r in runs[:-1]:
+            db = [r.at_force(q * E * R, "half_width_m") / ref.at_force(q * E * R, "half_width_m") - 1 for q in Qs]
+            dp = [r.at_force(q * E * R, "peak_Pa") / ref.at_force(q * E * R, "peak_Pa") - 1 for q in Qs]
+            print(f"    {name:40s} b {' '.join(f'{100 * x:+6.2f}%' for x in db)} | peak {' '.join(f'{100 * x:+6.2f}%' for x in dp)}  ({r.wall_time_s:.0f} s)")
+
+
+def instability_study() -> None:
+    print("\n## 1c. Surface instability (UNSTABLE) vs mesh: h/R 0.16 under a soft cover (Lambda 0.5)")
+    pr = case_problem(0.16, 0.5)
+    E, R = pr.tissue_modulus_Pa, pr.pad_radius_m
+    runs = [(n, nt, solve_contact(pr, FEMesh(n_contact=n, n_thickness_min=nt), case_loading(pr))) for n, nt in ((12, 6), (24, 6), (36, 6), (48, 6), (48, 12))]
+    ref = runs[-1][2]
+    for n, nt, r in runs:
+        q0 = r.unstable_force_N_per_m / (E * R)
+        d = [r.at_force(q * E * R, "peak_Pa") / ref.at_force(q * E * R, "peak_Pa") - 1 for q in (0.1, 0.25, 0.38)]
+        print(f"    n_contact {n:2d}, n_thickness {nt:2d}: {r.status.value}, onset Q = {q0:.3f}; peak vs (48, 12) at Q 0.1/0.25/0.38: {' '.join(f'{100 * x:+.2f}%' for x in d)}")
+
+
+def poisson_study() -> None:
+    print("\n## 6. Tissue Poisson ratio: FE peak pressure relative to nu = 0.49 (the model's value), same E")
+    for H, L in ((0.125, 0.0), (0.2, 0.0), (0.2, 0.3), (0.45, 0.011), (1.15, 0.015)):
+        res = {}
+        for nu in (0.45, 0.49, 0.499):
+            base = case_problem(H, L)
+            pr = FEContactProblem(pad_radius_m=base.pad_radius_m, tissue_modulus_Pa=base.tissue_modulus_Pa, tissue_thickness_m=base.tissue_thickness_m,
+                                  cover_thickness_m=base.cover_thickness_m, cover_modulus_Pa=base.cover_modulus_Pa, tissue_poisson=nu)
+            res[nu] = solve_contact(pr, FEMesh(n_contact=24), case_loading(pr))
+        E, R = base.tissue_modulus_Pa, base.pad_radius_m
+        cells = []
+        for Q in (0.1, 0.3, 0.6):
+            qmax = min(r.steps[-2].force_per_length_N_per_m for r in res.values())
+            if Q * E * R > qmax:
+                continue
+            p = {nu: r.at_force(Q * E * R, "peak_Pa") for nu, r in res.items()}
+            cells.append(f"Q {Q}: nu 0.45 {100 * (p[0.45] / p[0.49] - 1):+.1f} %, nu 0.499 {100 * (p[0.499] / p[0.49] - 1):+.1f} %")
+        print(f"  h/R {H:5.3f}, Lambda {L:5.3f}:  " + ";  ".join(cells))
+
+
+def cover_study() -> None:
+    print("\n## 7. Silicone cover (E 153 kPa, nu 0.49, t 10 mm, bonded) as its own FE body, pressed by the rigid pad (R 60 mm)")
+    R, t, E, nu = 0.06, 0.010, 153e3, 0.49
+    pr = FEContactProblem(pad_radius_m=R, tissue_modulus_Pa=E, tissue_thickness_m=t, tissue_poisson=nu)
+    r = solve_contact(pr, FEMesh(n_contact=48, n_thickness_min=8), FELoading(max_force_N_per_m=3200.0, bottom_fraction=0.9))
+    for q in (300.0, 1000.0, 1500.0, 3000.0):
+        p_fe, b_fe = r.at_force(q, "peak_Pa"), r.at_force(q, "half_width_m")
+        cells = []
+        for label, Ec in (("E_c at the FE's b", effective_cover_modulus(E, nu, t, b_fe)), ("E_c at b = R/2 (shipped)", effective_cover_modulus(E, nu, t, 0.5 * R))):
+            b = (3 * R * t * q / (2 * Ec)) ** (1 / 3)
+            p0 = Ec * b * b / (2 * R * t)
+            cells.append(f"{label} ({Ec * 1e-3:.0f} kPa): peak {100 * (p0 / p_fe - 1):+.0f} %, b {100 * (b / b_fe - 1):+.0f} %")
+        print(f"  q {q:5.0f} N/m: FE peak {p_fe * 1e-3:6.1f} kPa, b {b_fe * 1e3:4.1f} mm (b/t {b_fe / t:.1f});  Winkler " + ";  ".join(cells))
 
 
 def limit_checks() -> None:
@@ -145,7 +219,12 @@ def error_table(cases_dir: str | None) -> None:
     print(f"  {'all':32s} {len(a):4d} " + " ".join(f"{100 * x:6.2f}%" for x in a.max(0)))
     print(f"  ({outside} held-out steps outside the model's valid range: beyond a limit state or below the fitted loads)")
     spec = load_model().spec
-    print(f"  fit: {len(spec['nets'])} x MLP 3-{spec['width']}-{spec['width']}-3, train max peak error {100 * spec['errors']['train']['all']['peak']:.2f} % over {spec['errors']['train']['all']['n']} steps")
+    print(f"  fit: {len(spec['nets'])} x MLP 3-{spec['width']}-{spec['width']}-3; training-run errors (stored in the model JSON):")
+    for k, e in sorted(spec["errors"]["train"].items()):
+        print(f"  {k:32s} {e['n']:4d} " + " ".join(f"{100 * e[x]:6.2f}%" for x in ("peak", "mean", "half_width", "indentation")))
+    for label, o in spec.get("onset_errors", {}).items():
+        print(f"  UNSTABLE onset fit, {label} runs: {o['n_unstable']} unstable; model onset at most {100 * o['unstable_max_over']:+.1f} % above the FE's last stable load "
+              f"(at most {100 * o['unstable_max_under']:.0f} % below); it cuts at most {100 * o['stable_cut']:.0f} % off a stable run's last load")
 
 
 def cost() -> None:
@@ -205,11 +284,17 @@ def main() -> None:
     t = time.perf_counter()
     if not args.skip_fe:
         convergence(args.quick)
+        half_width_study()
+        instability_study()
         limit_checks()
     error_table(args.cases)
     cost()
     default_case()
-    print(f"\n(total {time.perf_counter() - t:.0f} s; model file sha256 of training data {load_model().spec.get('training_data_sha256', '')[:12]})")
+    if not args.skip_fe:
+        poisson_study()
+        cover_study()
+    sha = load_model().spec.get("training_data_sha256") or [""]
+    print(f"\n(total {time.perf_counter() - t:.0f} s; sha256 of the training table {', '.join(str(x)[:12] for x in sha)})")
 
 
 if __name__ == "__main__":

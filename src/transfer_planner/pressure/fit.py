@@ -11,8 +11,12 @@ weight decay; the mean of ``N_NETS`` seeds) on ``(t, v, w)``: smooth, with exact
 derivatives in CasADi. (Total-degree polynomials were tried first: the FE data cover an
 irregular region of the box — each run ends at its own limit load — and polynomials of degree
 >= 6 oscillate into the empty parts, 20-60 % held-out errors.) Steps with ``b/R < MIN_WIDTH`` (contact narrower than about
-two mesh elements) or ``Q < Q_LO`` are not used. The held-out runs are never used in the fit;
-their errors are reported per region of the box in the JSON and by the benchmark.
+two mesh elements) or ``Q < Q_LO`` are not used, nor the steps past a run's first
+non-physical one (:func:`clean_mask`, which includes the FE's surface instability). Where
+training runs ended at that instability, its onset load is fitted one-sided as a function of
+(H, Lambda) (:func:`_train_onset`) and becomes the model's UNSTABLE limit state. The held-out
+runs are never used in the fit; their errors are reported per region of the box in the JSON
+and by the benchmark.
 """
 
 from __future__ import annotations

@@ -33,7 +33,10 @@ smooth there, so the planner must keep ``N <= limit_force_N`` (or constrain ``ha
 ``indentation_m`` directly).
 
 Accuracy against held-out FE runs is stored in the JSON (``errors``) and printed by
-``benchmarks/bench_pressure.py``.
+``benchmarks/bench_pressure.py``. The tissue Poisson ratio is fixed at 0.49: over 0.45-0.499 the
+FE peak pressure at the same Young's modulus moves by -4.0 % to +0.8 % (largest in thin tissue
+on a rigid pad at small load; -2 % / +0.4 % at the back's nominal h/R 0.45; section 6 of the
+benchmark), small against the modulus and thickness bands, so it is documented, not a parameter.
 """
 
 from __future__ import annotations
