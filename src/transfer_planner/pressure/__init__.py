@@ -2,7 +2,8 @@
 
 * :mod:`.model` — the fast smooth model the planner and forces use: ``ContactParams``,
   ``contact_pressure(N, L, params)`` (numpy batches or CasADi), ``casadi_function``, statuses for
-  wrap-around / bottoming-out / outside the fit, ``limit_force_N``;
+  wrap-around / bottoming-out / the FE reference's surface instability / outside the fit,
+  ``limit_force_N``;
 * :mod:`.band` — nominal + low/high band over the tissue and pad parameters of a body region
   (``region_band``, ``pressure_band``), kPa and mmHg, context values;
 * :mod:`.plotting` — ``plot_pressure_profile``: pressure across the contact with the outline;
