@@ -163,23 +163,38 @@ def test_posture_adjustment_stays_on_the_planned_path_and_is_not_inflated(defaul
     assert tr.q[a] == pytest.approx(path(0.0)[0], abs=1e-9) and tr.q[b] == pytest.approx(path(1.0)[0], abs=1e-9)
 
 
+def _check_stop(stop, tr, i, robot):
+    """The stop starts at sample i's state and respects every robot joint limit (independent re-check)."""
+    rb = tr.layout.robot
+    assert stop.success, stop.message
+    assert np.allclose(stop.q[0], tr.q[i, rb], atol=1e-9)
+    assert np.allclose(stop.qd[0], tr.qd[i, rb], atol=1e-9) and np.allclose(stop.qdd[0], tr.qdd[i, rb], atol=1e-9)
+    jerk = np.abs(np.diff(stop.qdd, axis=0) / np.diff(stop.t_s)[:, None])
+    assert np.all(jerk <= robot.max_jerk * (1 + 1e-6) + 1e-9)
+    assert np.all(np.abs(stop.qdd) <= robot.max_acceleration * (1 + 1e-6))
+    assert np.all(np.abs(stop.qd) <= robot.max_velocity * (1 + 1e-6))
+    assert np.max(np.abs(stop.qd[-1])) < 1e-9 and np.max(np.abs(stop.qdd[-1])) < 1e-9
+
+
 def test_safe_stop_respects_the_jerk_limits_from_random_states(default):
-    _, problem, _, _, result = default
+    _, problem, _, human, result = default
     robot, tr = problem.placement.robot, result.trajectory
     rng = np.random.default_rng(7)
     moving = np.flatnonzero(np.max(np.abs(tr.qd[:, tr.layout.robot]), axis=1) > 0.05)
-    for i in rng.choice(moving, 12, replace=False):
-        stop = safe_stop_from(tr, float(tr.t_s[i]), robot)
-        assert stop.success, stop.message
-        t = np.arange(0.0, stop.duration_s + 1e-3, 1e-3)
-        p, v, a = stop.trajectory.state(t)
-        assert np.allclose(v[0], tr.qd[i, tr.layout.robot], atol=1e-9) and np.allclose(a[0], tr.qdd[i, tr.layout.robot], atol=1e-9)
-        jerk = np.abs(np.diff(a, axis=0) / np.diff(t)[:, None])
-        assert np.all(jerk <= robot.max_jerk * (1 + 1e-6) + 1e-9)
-        assert np.all(np.abs(a) <= robot.max_acceleration * (1 + 1e-6))
-        assert np.all(np.abs(v) <= robot.max_velocity * (1 + 1e-6))
-        _, v_end, a_end = stop.trajectory.state([stop.duration_s])
-        assert np.max(np.abs(v_end)) < 1e-9 and np.max(np.abs(a_end)) < 1e-9
+    picks = rng.choice(moving, 12, replace=False)
+    for i in picks:
+        stop = safe_stop_from(tr, float(tr.t_s[i]), robot, human)
+        _check_stop(stop, tr, i, robot)
+        # along the segment's own path; a carried stop is slowed until the patient's limits hold too
+        assert stop.on_path and stop.report is not None and stop.report.success, stop.report.message
+        if tr.carried[i]:
+            assert any(name.startswith("contact/") for name in stop.report.checks)
+    # a trajectory read from a file has no paths: every joint stops on its own, still within its limits
+    back = parse_trajectory(to_csv_text(tr, robot), robot)
+    for i in picks[:4]:
+        stop = safe_stop_from(back, float(back.t_s[i]), robot)
+        _check_stop(stop, back, i, robot)
+        assert not stop.on_path
     with pytest.raises(InputError):
         safe_stop_from(tr, tr.duration_s + 1.0, robot)
 

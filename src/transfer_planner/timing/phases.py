@@ -84,6 +84,11 @@ class Piece:
         The motion's own duration (``<= (n - 1) dt``; the rest is a hold at the end state).
     info : Mapping
         What the motion used (limits scale, verification attempts, ...), JSON-ready.
+    path : callable or None
+        ``path(s, order) -> (n, dof)`` the motion follows (``LinePath`` or ``retime.GeometricPath``);
+        ``None`` for a hold.
+    s : ndarray, shape (n, 3), or None
+        Path parameter, its rate and acceleration ``(s, ṡ, s̈)`` at each sample.
     """
 
     q: np.ndarray
@@ -91,10 +96,28 @@ class Piece:
     qdd: np.ndarray
     duration_s: float
     info: Mapping = field(default_factory=lambda: MappingProxyType({}))
+    path: object = None
+    s: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         return int(self.q.shape[0])
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LinePath:
+    """The joint-space line of a ``line_motion``: ``q(s) = start + s delta``, ``s ∈ [0, 1]``."""
+
+    start: np.ndarray
+    delta: np.ndarray
+
+    def __call__(self, s, order: int = 0) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if order == 0:
+            return self.start + s[:, None] * self.delta
+        if order == 1:
+            return np.tile(self.delta, (s.size, 1))
+        return np.zeros((s.size, self.delta.size))
 
 
 def rest_piece(state, n: int, info=None) -> Piece:
@@ -133,7 +156,8 @@ def line_motion(q_a, q_b, layout: PathLayout, limits: JerkLimits, dt: float, sca
     sg, sd, sdd = (x[:, 0] for x in res.trajectory.state(t))
     sg[-1], sd[-1], sdd[-1] = 1.0, 0.0, 0.0
     return Piece(q_a + sg[:, None] * delta, sd[:, None] * delta, sdd[:, None] * delta, T,
-                 MappingProxyType({"scale": float(scale), "duration_s": float(T)}))
+                 MappingProxyType({"scale": float(scale), "duration_s": float(T)}), LinePath(q_a, delta),
+                 np.column_stack([sg, sd, sdd]))
 
 
 def derated(build: Callable[[float], Piece | MotionFailure], check: Callable[[Piece], object], *,
@@ -151,7 +175,7 @@ def derated(build: Callable[[float], Piece | MotionFailure], check: Callable[[Pi
         report = check(piece)
         if report.success:
             info = dict(piece.info, scale=float(scale), derate_steps=step)
-            return Piece(piece.q, piece.qd, piece.qdd, piece.duration_s, MappingProxyType(info)), report
+            return dataclasses.replace(piece, info=MappingProxyType(info)), report
         scale *= factor
     return MotionFailure("derate", f"still violated at {scale / factor:.3g} of the limits: {report.message}"), report
 
@@ -266,7 +290,9 @@ def path_piece(reference, s, sd, sdd, dt: float) -> tuple[Piece, TrackingReport]
     report = TrackingReport(reference_duration_s=float(reference.duration), duration_s=float(t[-1]),
                             max_lag_s=float(np.max(np.abs(s_ref - sc))), max_joint_lag_rad=joint_lag,
                             path_deviation_rad=path_distance(path, q[:, rb]))
-    return Piece(q, qd, qdd, float(t[-1])), report
+    state = np.column_stack([sc, sd, sdd])
+    state[-1, 1:] = 0.0
+    return Piece(q, qd, qdd, float(t[-1]), path=path, s=state), report
 
 
 # ---------------------------------------------------------------------------------------------

@@ -39,7 +39,9 @@ not computed), collisions of the arms with the bed, the chair or the patient, th
 from the bed to the forearms during the lift-off (the whole weight is on the forearms from its
 first sample: conservative for the contact limits).
 
-``safe_stop_from(trajectory, t, robot)``: the fastest jerk-limited stop from the state at ``t``.
+``safe_stop_from(trajectory, t, robot, human)``: the fastest jerk-limited stop from the state at
+``t`` along the segment's own path (the pads keep their placement under the patient; slowed until
+the patient's limits hold too), or joint by joint for a trajectory without paths (read from a file).
 """
 
 from __future__ import annotations
@@ -71,7 +73,7 @@ from transfer_planner.timing.phases import (
     fir_time_law,
     smoothing_window,
 )
-from transfer_planner.timing.segments import JerkLimits, SegmentPlanner, SegmentResult
+from transfer_planner.timing.segments import JerkLimits, SegmentPlanner, SegmentStatus
 from transfer_planner.timing.trajectory import SampledTrajectory
 from transfer_planner.timing.verify import LimitCheck, VerificationReport, VerifyStatus, verify_samples
 
@@ -127,6 +129,11 @@ class TransferTrajectory:
     plane_offset_m : ndarray, shape (n, 3)
         World translation of the patient plane from the plan's (the base travel's out-of-plane
         part), m; zeros when the travel lies in the plane.
+    paths : tuple or None
+        Per segment, the path it follows (``path(s, order) -> (m, dof)``: a joint-space line or the
+        plan's / a support path) or ``None`` (a hold); ``None`` when unknown (e.g. read from a file).
+    path_state : ndarray, shape (n, 3), or None
+        ``(s, ṡ, s̈)`` of each sample on its segment's path (``nan`` in holds).
 
     A sample on a boundary between two segments belongs to the later one (``segment_index``).
     """
@@ -142,6 +149,8 @@ class TransferTrajectory:
     d_back_m: float = math.nan
     d_thigh_m: float = math.nan
     plane_offset_m: np.ndarray | None = None
+    paths: tuple | None = None
+    path_state: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.t_s.shape[0]
@@ -397,18 +406,122 @@ def verify_transfer(trajectory: TransferTrajectory, robot, human: HumanLimits | 
     return merge_reports(reports, dt)
 
 
-def safe_stop_from(trajectory: TransferTrajectory, t_s: float, robot) -> SegmentResult:
-    """Fastest jerk-limited stop of the robot joints from the trajectory's state at ``t_s`` (s).
+@dataclass(frozen=True, slots=True, eq=False)
+class SafeStop:
+    """Result of ``safe_stop_from``: the stop sampled every ``dt_s`` (robot joints).
+
+    Attributes
+    ----------
+    success : bool
+    status : SegmentStatus
+    message : str
+    t_s : ndarray, shape (m,)
+        From 0 (the state the stop starts from) to the stop's end, s.
+    q, qd, qdd : ndarray, shape (m, n_robot)
+        Robot joints (rad or m and their rates); at rest at the end.
+    duration_s : float
+    on_path : bool
+        The stop follows the segment's own path (the pads keep their placement under the patient
+        and the patient's posture follows the plan); ``False``: every joint stops on its own
+        (time-synchronized), e.g. for a trajectory read from a file, which carries no paths.
+    report : VerificationReport or None
+        The stop re-checked (robot limits; the human side too when ``human`` was given, the patient
+        is carried and the stop is on the path: then the stop is slowed until the patient's limits
+        hold as well).
+    """
+
+    success: bool
+    status: SegmentStatus
+    message: str
+    t_s: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    duration_s: float
+    on_path: bool
+    report: VerificationReport | None = None
+
+
+def _path_stop(path, state, robot, layout: PathLayout, dt: float, *, human: HumanLimits | None = None, attempts: int = 12):
+    """Fastest verified jerk-limited stop along ``path`` from ``(s, ṡ, s̈)``: 1-DoF ruckig stop of ``s``
+    with the tightest joint's limits at the current ``s``, slowed until every robot joint's
+    velocity, acceleration and jerk hold on the sampled stop (and, with ``human``, every limit
+    ``verify_samples`` checks). Returns ``(t, q, qd, qdd, report)`` or ``None``."""
+    s0, sd0, sdd0 = (float(x) for x in state)
+    rb = layout.robot
+    dp = np.abs(path(s0, 1)[0, rb])
+    big = dp > 1e-9
+    if not np.any(big):
+        return None
+    kappa = 1.0
+    for _ in range(attempts):
+        a = kappa * float(np.min(robot.max_acceleration[big] / dp[big]))
+        j = kappa * float(np.min(robot.max_jerk[big] / dp[big]))
+        v = 1.01 * abs(sd0) + 1e-6
+        res = SegmentPlanner(JerkLimits(np.array([v]), np.array([a]), np.array([j]))).safe_stop([s0], [sd0], [sdd0])
+        if not res.success:
+            return None
+        t = np.arange(int(math.ceil(res.duration_s / dt - 1e-9)) + 1) * dt
+        s, sd, sdd = (x[:, 0] for x in res.trajectory.state(np.minimum(t, res.duration_s)))
+        if np.any(s < -1e-9) or np.any(s > 1 + 1e-9):
+            return None
+        s = np.clip(s, 0.0, 1.0)
+        p1, p2 = path(s, 1), path(s, 2)
+        q, qd, qdd = path(s, 0), p1 * sd[:, None], p2 * sd[:, None] ** 2 + p1 * sdd[:, None]
+        jerk = np.abs(np.diff(qdd[:, rb], axis=0)) / dt
+        ok = (np.all(np.abs(qd[:, rb]) <= robot.max_velocity * (1 + 1e-6))
+              and np.all(np.abs(qdd[:, rb]) <= robot.max_acceleration * (1 + 1e-6))
+              and np.all(jerk <= robot.max_jerk * (1 + 1e-6)))
+        report = None
+        if ok and t.size > 1:
+            report = verify_samples(SampledTrajectory(t=t, position=q, velocity=qd, acceleration=qdd), robot, layout, human, dt=dt)
+            ok = report.success
+        if ok:
+            return t, q, qd, qdd, report
+        kappa *= 0.8
+    return None
+
+
+def safe_stop_from(trajectory: TransferTrajectory, t_s: float, robot, human: HumanLimits | None = None, *,
+                   dt: float = 1e-3) -> SafeStop:
+    """The fastest jerk-limited stop from the trajectory's state at ``t_s`` (s).
 
     The state is the last control sample at or before ``t_s`` (what the robot was commanded).
-    The robot's velocity, acceleration and jerk limits hold throughout (``segments.safe_stop``);
-    the patient is carried along with the pads.
+    Where the trajectory knows its segment's path (``paths``, as built by ``build_transfer``), the
+    stop follows it (``_path_stop``: the robot and the patient stay on the planned motion, the
+    pads keep their placement under the patient); otherwise every robot joint stops on its own
+    (``segments.safe_stop``, time-synchronized). Either way every joint's velocity, acceleration
+    and jerk limit holds (checked on the samples, ``report``). ``human``: also re-check the
+    patient's side of a carried, on-path stop. Sampled every ``dt`` (s).
     """
     if not (isinstance(t_s, (int, float)) and math.isfinite(t_s) and 0.0 <= t_s <= trajectory.duration_s + 1e-12):
         raise InputError("safe_stop.t_s", t_s, f"must be a time in [0, {trajectory.duration_s:.4f}] s")
     i = min(int(math.floor(t_s * trajectory.rate_Hz + 1e-9)), trajectory.n - 1)
-    rb = trajectory.layout.robot
-    return SegmentPlanner(JerkLimits.from_robot(robot)).safe_stop(trajectory.q[i, rb], trajectory.qd[i, rb], trajectory.qdd[i, rb])
+    lay = trajectory.layout
+    rb = lay.robot
+    q0, qd0, qdd0 = trajectory.q[i, rb], trajectory.qd[i, rb], trajectory.qdd[i, rb]
+    if np.max(np.abs(qd0), initial=0.0) < 1e-12 and np.max(np.abs(qdd0), initial=0.0) < 1e-12:
+        z = np.zeros((1, q0.size))
+        return SafeStop(True, SegmentStatus.OK, "at rest already", np.zeros(1), q0[None].copy(), z, z.copy(), 0.0, True)
+    k = int(trajectory.segment_index()[i])
+    path = trajectory.paths[k] if trajectory.paths is not None else None
+    state = trajectory.path_state[i] if trajectory.path_state is not None else None
+    if path is not None and state is not None and np.all(np.isfinite(state)):
+        found = _path_stop(path, state, robot, lay, dt, human=human if bool(trajectory.carried[i]) else None)
+        if found is not None:
+            t, q, qd, qdd, report = found
+            return SafeStop(True, SegmentStatus.OK, f"stop along the {trajectory.segments[k].name} path in {t[-1]:.3f} s", t,
+                            q[:, rb], qd[:, rb], qdd[:, rb], float(t[-1]), True, report)
+    res = SegmentPlanner(JerkLimits.from_robot(robot)).safe_stop(q0, qd0, qdd0)
+    if not res.success:
+        e = np.zeros((0, q0.size))
+        return SafeStop(False, res.status, res.message, np.zeros(0), e, e, e, float("nan"), False)
+    sm = res.sample(dt)
+    rl = PathLayout(n_robot=robot.n_dof, with_human=False)
+    S = SampledTrajectory(t=sm.t, position=sm.position, velocity=sm.velocity, acceleration=sm.acceleration)
+    report = verify_samples(S, robot, rl, None, dt=dt) if sm.t.size > 1 else None
+    return SafeStop(True, SegmentStatus.OK, f"every joint stopped on its own in {res.duration_s:.3f} s", sm.t, sm.position,
+                    sm.velocity, sm.acceleration, res.duration_s, False, report)
 
 
 def contact_series(trajectory: TransferTrajectory, human: HumanLimits) -> dict[str, np.ndarray]:
@@ -747,7 +860,7 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
 
 def _join(pieces, layout: PathLayout, rate_Hz: float, optimum, dx: float, dt: float, bx: int) -> TransferTrajectory:
     kinds = {name: (phase, carried) for name, phase, carried in SEGMENTS}
-    q, qd, qdd, carried, segments, offset = [], [], [], [], [], []
+    q, qd, qdd, carried, segments, offset, states, paths, boundary = [], [], [], [], [], [], [], [], []
     k0 = 0
     in_chair = False
     last = None
@@ -758,6 +871,11 @@ def _join(pieces, layout: PathLayout, rate_Hz: float, optimum, dx: float, dt: fl
             raise AssertionError(f"{name} does not start where the previous segment ends: {np.max(np.abs(p.q[0] - last))}")
         last = p.q[-1]
         q.append(p.q[start:]), qd.append(p.qd[start:]), qdd.append(p.qdd[start:])
+        st = p.s if p.s is not None else np.full((p.n, 3), np.nan)
+        if i > 0 and p.n > 1:  # the boundary sample (at rest) belongs to this segment: its path state
+            boundary.append((k0, st[0]))
+        states.append(st[start:].copy())
+        paths.append(p.path)
         carried.append(np.full(p.n - start, c))
         in_chair = in_chair or name == "base_travel"
         if name == "base_travel":
@@ -777,7 +895,10 @@ def _join(pieces, layout: PathLayout, rate_Hz: float, optimum, dx: float, dt: fl
     for s_prev, s_next in zip(segments[:-1], segments[1:]):
         if s_prev.carried != s_next.carried:
             carried_arr[int(round(s_next.t_start_s / dt))] = True
+    path_state = np.vstack(states)
+    for k, st in boundary:
+        path_state[k] = st
     return TransferTrajectory(t_s=np.arange(n) * dt, q=Q, qd=np.vstack(qd), qdd=np.vstack(qdd), layout=layout,
                               segments=tuple(segments), carried=carried_arr, rate_Hz=float(rate_Hz),
                               d_back_m=float(optimum.d_back_m), d_thigh_m=float(optimum.d_thigh_m),
-                              plane_offset_m=np.vstack(offset))
+                              plane_offset_m=np.vstack(offset), paths=tuple(paths), path_state=path_state)
