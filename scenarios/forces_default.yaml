@@ -13,7 +13,7 @@ bed:
   hip_robot_m: [0.55, 0.0]        # patient hip (x, y) on the bed, robot frame
 chair:
   seat_height_m: 0.48
-  hip_robot_m: [0.55, -0.9]       # patient hip (x, y) on the seat, robot frame
+  hip_robot_m: [0.55, -1.6]       # patient hip (x, y) on the seat, robot frame: past the foot end of the bed
 start_posture_deg: {alpha: 0.0, theta_h: 0.0, theta_k: 0.0, theta_n: 0.0}   # lying on the bed
 carry_posture_deg:                # allowed carry posture, [low, high]
   alpha: [15.0, 60.0]             # trunk inclination, 0 = lying flat, 90 = upright

@@ -40,12 +40,14 @@ def small_run(tmp_path_factory):
 def test_feasible_plan_files(small_run):
     rc, scenario_path, out, doc = small_run
     assert rc == 0
-    assert sorted(p.name for p in out.iterdir()) == ["contact_heatmap.png", "path.png", "plan.json", "resolved_scenario.yaml",
-                                                     "snapshots.png", "trajectory.csv", "trajectory_contacts.png",
-                                                     "trajectory_joints.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["contact_heatmap.png", "path.png", "plan.json", "report.html",
+                                                     "resolved_scenario.yaml", "snapshots.png", "trajectory.csv",
+                                                     "trajectory_contacts.png", "trajectory_joints.png"]
     for name in ("contact_heatmap.png", "path.png", "snapshots.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    page = (out / "report.html").read_text(encoding="utf-8")  # the browser test opens such a page
+    assert "Verification: PASSED" in page and "<script" in page and '<script src="http' not in page  # offline
     scenario = Scenario.from_yaml(scenario_path)
     assert doc["scenario"]["sha256"] == scenario.sha256()
     assert Scenario.from_yaml(out / "resolved_scenario.yaml").sha256() == scenario.sha256()  # round trip

@@ -193,7 +193,7 @@ class ChairSpec(_Strict):
     """The wheelchair (or chair) the person is set down on."""
 
     seat_height_m: _num(0.3, 1.0, "m") = 0.48
-    hip_robot_m: _vector(2, Range(-5.0, 5.0, "m"), "x, y of the patient's hip on the seat in the robot frame, m") = (0.55, -0.9)
+    hip_robot_m: _vector(2, Range(-5.0, 5.0, "m"), "x, y of the patient's hip on the seat in the robot frame, m") = (0.55, -1.6)
 
 
 _ALPHA, _HIP, _KNEE, _NECK = (Range(-10.0, 100.0, "deg"), Range(-30.0, 120.0, "deg"), Range(0.0, 135.0, "deg"), Range(-60.0, 50.0, "deg"))

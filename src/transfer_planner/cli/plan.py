@@ -15,8 +15,10 @@ and ``DIR`` gets, only when everything has been computed (staged folder, one ren
   ``timing.transfer.verify_transfer`` (robot limits on every sample, the human side with the
   reference closure on the carried samples): ``trajectory.csv`` (``timing.csvio``; written only
   when every limit holds), ``trajectory_joints.png`` and ``trajectory_contacts.png``
-  (``timing.plots``), and ``plan.json`` gets a ``trajectory`` section (per-phase and per-segment
-  durations, the verification report, geometry, warnings).
+  (``timing.plots``), ``report.html`` (``report``: one offline page, the animated transfer with a
+  time slider linked to the pressure and friction curves, key numbers, the verification verdict;
+  written for a rejected trajectory too, marked FAILED), and ``plan.json`` gets a ``trajectory``
+  section (per-phase and per-segment durations, the verification report, geometry, warnings).
 
 Exit codes: 0 a feasible plan (and, when built, a verified trajectory); 3 no plan satisfies every
 constraint (the least-violating plan is written, marked ``"status": "infeasible"``, and the
@@ -40,6 +42,7 @@ EXIT_INFEASIBLE = 3
 FIGURES = ("path.png", "snapshots.png", "contact_heatmap.png")
 TRAJECTORY_FIGURES = ("trajectory_joints.png", "trajectory_contacts.png")
 TRAJECTORY_FILE = "trajectory.csv"
+REPORT_FILE = "report.html"
 
 
 def register(subparsers) -> None:
@@ -54,7 +57,7 @@ def register(subparsers) -> None:
                                                               "(default plan.n_knots)")
     p.add_argument("--starts", type=_int_arg, metavar="N", help="deterministic IPOPT cold starts, 1-64 (default solver.n_starts)")
     p.add_argument("--no-baselines", action="store_true", help="skip the textbook and friction-ratio baselines (faster re-planning)")
-    p.add_argument("--no-figures", action="store_true", help="no PNG figures (plan.json, resolved_scenario.yaml and trajectory.csv only)")
+    p.add_argument("--no-figures", action="store_true", help="no PNG figures and no report.html (plan.json, resolved_scenario.yaml and trajectory.csv only)")
     p.add_argument("--no-trajectory", action="store_true", help="skip the time-parameterized transfer (trajectory.csv and its "
                                                                 "figures): faster re-planning")
     p.add_argument("--rate-hz", type=float, metavar="HZ", help="control rate of trajectory.csv, 10-2000 Hz (default "
@@ -194,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     if transfer.written:
         files.append(TRAJECTORY_FILE)
     if transfer.trajectory is not None and not args.no_figures:
-        figures += list(TRAJECTORY_FIGURES)
+        figures += [*TRAJECTORY_FIGURES, REPORT_FILE]
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
@@ -211,8 +214,12 @@ def run(args: argparse.Namespace) -> int:
                 rejected = not transfer.written
                 tplots.joints_figure(stage / "trajectory_joints.png", transfer.trajectory, problem.placement.robot, rejected=rejected)
                 tplots.contacts_figure(stage / "trajectory_contacts.png", transfer.trajectory, transfer.human, rejected=rejected)
-        # report.html (engineer D, wired in by the lead): from transfer.trajectory, transfer.report
-        # (VerificationReport) and payload, written here into the stage like the other files.
+        if REPORT_FILE in figures:
+            from transfer_planner.report import write_report
+
+            write_report(stage / REPORT_FILE, transfer.trajectory, problem=problem, robot=problem.placement.robot,
+                         human_limits=transfer.human, verification=transfer.report, chair=scenario.chair,
+                         summary=_report_summary(args, run_, transfer))
         if figures:
             from transfer_planner.planning import plots
 
@@ -222,7 +229,7 @@ def run(args: argparse.Namespace) -> int:
                                  limit_kPa=problem.pressure_limit_Pa["back"] / 1e3, feasible=run_.feasible)
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
-    stale = (set(FIGURES) | set(TRAJECTORY_FIGURES) | {TRAJECTORY_FILE}) - set(figures) - set(files)
+    stale = (set(FIGURES) | set(TRAJECTORY_FIGURES) | {TRAJECTORY_FILE, REPORT_FILE}) - set(figures) - set(files)
     for name in stale:  # a previous run's files in the same folder would not match this plan
         (out.path / name).unlink(missing_ok=True)
     if args.json:
@@ -246,6 +253,19 @@ class _TransferOutcome:
     report: Any = None
     human: Any = None
     timings_s: dict = dataclasses.field(default_factory=dict)
+
+
+def _report_summary(args, run_, transfer) -> dict[str, Any]:
+    """The plan's own numbers for report.html (the page adds the trajectory's)."""
+    r = run_.result
+    geometry = transfer.payload.get("geometry", {})
+    out = {"scenario": str(args.scenario), "plan": "feasible" if run_.feasible else "INFEASIBLE",
+           "trajectory": "verified" if transfer.written else "REJECTED (no trajectory.csv)",
+           "peak back pressure over the plan's knots, kPa": round(r.peak_back_pressure_Pa / 1e3, 2),
+           "binding plan constraints": ", ".join(r.binding) or "none"}
+    if geometry.get("seat_gap_m") is not None:
+        out["set down short of the seat, m"] = round(float(geometry["seat_gap_m"]), 3)
+    return out
 
 
 def _build_trajectory(args, scenario, problem, run_) -> _TransferOutcome:
