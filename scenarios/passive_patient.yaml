@@ -3,7 +3,10 @@
 # (Riener & Edrich 1999; closure PassiveHip). Such a person folds at the hip unless the contacts
 # sit close to it: at the default forces case (alpha 30, hip 90, contacts 0.30 / 0.25 m) both
 # contacts would need more friction than mu = 0.5 gives; closer contacts and a deeper hip
-# flexion hold him.
+# flexion hold him. `transfer-planner plan` on this scenario exits 3 naming human/passive/dead_point:
+# on the way from lying flat to any cradle carry (hip flexion >= 60 deg) the hip passes the point
+# where it and both contacts are collinear (hip flexion atan(e_b/d_b) + atan(e_t/d_t) <= 57.5 deg
+# here), where the squeeze cannot change the hip moment and a passive hip folds (planning.nlp).
 # Units: lengths m, masses kg, angles deg, pressures kPa. Sections left out take their defaults
 # (scenarios/README.md lists every key, its default and its range; forces_default.yaml shows them all).
 patient:
