@@ -16,8 +16,8 @@ held-out table shipped in ``data/pressure``). Prints every number the README quo
 4. evaluation cost: numpy samples/s, CasADi Hessian time per call against Hertz in the same run;
 5. the default case (male 1.75 m, 70 kg; forces' default loads) with its band, against Hertz;
 6. sensitivity of the FE peak pressure to the tissue Poisson ratio (0.45-0.499; the model fixes 0.49);
-7. the silicone cover's Winkler conversion (``effective_cover_modulus``) against an FE of the cover
-   as its own elastic body (bonded, nu 0.49, pressed by the rigid pad; the tissue side taken rigid).
+7. the cover's Winkler conversion (``effective_cover_modulus``) against an FE with the cover as its
+   own elastic body on the tissue (``cover_model="layer"``; two approximations, see :mod:`.fe`).
 """
 
 from __future__ import annotations
@@ -110,18 +110,23 @@ def poisson_study() -> None:
 
 
 def cover_study() -> None:
-    print("\n## 7. Silicone cover (E 153 kPa, nu 0.49, t 10 mm, bonded) as its own FE body, pressed by the rigid pad (R 60 mm)")
-    R, t, E, nu = 0.06, 0.010, 153e3, 0.49
-    pr = FEContactProblem(pad_radius_m=R, tissue_modulus_Pa=E, tissue_thickness_m=t, tissue_poisson=nu)
-    r = solve_contact(pr, FEMesh(n_contact=48, n_thickness_min=8), FELoading(max_force_N_per_m=3200.0, bottom_fraction=0.9))
-    for q in (300.0, 1000.0, 1500.0, 3000.0):
-        p_fe, b_fe = r.at_force(q, "peak_Pa"), r.at_force(q, "half_width_m")
+    print("\n## 7. Winkler cover conversion vs the cover as its own FE body (cover_model='layer'), back nominal tissue (h 26.9 mm, E 38.2 kPa), R 60 mm")
+    print("   (layer: neo-Hookean cover laid flat on the tissue, bonded to it, pressed by the rigid core R - t_c; Winkler: E_c from effective_cover_modulus at b = R/2 as shipped)")
+    R, h, E = 0.06, 0.0269, 38.2e3
+    for t, Ec, nuc, check in ((0.010, 153e3, 0.49, True), (0.005, 594e3, 0.49, False), (0.015, 153e3, 0.49, False), (0.015, 54e3, 0.0, False)):
+        ecw = effective_cover_modulus(Ec, nuc, t, 0.5 * R)
+        kw = dict(pad_radius_m=R, tissue_modulus_Pa=E, tissue_thickness_m=h, cover_thickness_m=t)
+        load = FELoading(max_force_N_per_m=1700.0)
+        lay = solve_contact(FEContactProblem(**kw, cover_modulus_Pa=Ec, cover_poisson=nuc, cover_model="layer"), FEMesh(n_contact=24), load)
+        fine = solve_contact(FEContactProblem(**kw, cover_modulus_Pa=Ec, cover_poisson=nuc, cover_model="layer"), FEMesh(n_contact=36, n_thickness_min=9), load) if check else None
+        win = solve_contact(FEContactProblem(**kw, cover_modulus_Pa=ecw), FEMesh(n_contact=24), load)
         cells = []
-        for label, Ec in (("E_c at the FE's b", effective_cover_modulus(E, nu, t, b_fe)), ("E_c at b = R/2 (shipped)", effective_cover_modulus(E, nu, t, 0.5 * R))):
-            b = (3 * R * t * q / (2 * Ec)) ** (1 / 3)
-            p0 = Ec * b * b / (2 * R * t)
-            cells.append(f"{label} ({Ec * 1e-3:.0f} kPa): peak {100 * (p0 / p_fe - 1):+.0f} %, b {100 * (b / b_fe - 1):+.0f} %")
-        print(f"  q {q:5.0f} N/m: FE peak {p_fe * 1e-3:6.1f} kPa, b {b_fe * 1e3:4.1f} mm (b/t {b_fe / t:.1f});  Winkler " + ";  ".join(cells))
+        for q in (500.0, 1000.0, 1500.0):
+            pl, il = lay.at_force(q, "tissue_peak_Pa"), lay.at_force(q, "indentation_m")
+            pw, iw = win.at_force(q, "peak_Pa"), win.at_force(q, "indentation_m")
+            m = f" (finer mesh {100 * (fine.at_force(q, 'tissue_peak_Pa') / pl - 1):+.1f} %)" if fine else ""
+            cells.append(f"q {q:.0f}: tissue peak {pl * 1e-3:.1f} kPa{m}, Winkler {100 * (pw / pl - 1):+.1f} % (indentation {100 * (iw / il - 1):+.0f} %)")
+        print(f"  cover {t * 1e3:.0f} mm, E {Ec * 1e-3:.0f} kPa, nu {nuc} (Winkler E_c {ecw * 1e-3:.0f} kPa):  " + ";  ".join(cells))
 
 
 def limit_checks() -> None:

@@ -133,6 +133,28 @@ def test_surface_instability_is_a_named_end_state():
     assert 0.0 < 1.0 - res.steps[-2].min_stretch < 0.5
 
 
+def test_layer_cover_of_the_tissue_material_is_a_thicker_tissue_layer():
+    # a "layer" cover with the tissue's own modulus and Poisson ratio, bonded on the tissue, is the
+    # same body as a tissue layer of thickness h + t_c under the rigid core (radius R - t_c): the
+    # same load curve to the discretization error (coarse meshes of different y-grading: 1 %)
+    R, E, h, t = 0.06, 30e3, 0.02, 0.008
+    kw = dict(tissue_modulus_Pa=E, tissue_poisson=0.49)
+    layer = FEContactProblem(pad_radius_m=R, tissue_thickness_m=h, cover_thickness_m=t, cover_modulus_Pa=E, cover_poisson=0.49, cover_model="layer", **kw)
+    plain = FEContactProblem(pad_radius_m=R - t, tissue_thickness_m=h + t, **kw)
+    sched = FELoading(approaches_m=(1e-3, 2e-3, 4e-3))
+    a = solve_contact(layer, FEMesh(n_contact=10, x_fine_m=1.02 * (R - t)), sched)
+    b = solve_contact(plain, FEMesh(n_contact=10), sched)
+    assert a.success and b.success and len(a.steps) == len(b.steps) == 3
+    for sa, sb in zip(a.steps, b.steps):
+        assert sa.force_balance < 1e-6
+        assert sa.force_per_length_N_per_m == pytest.approx(sb.force_per_length_N_per_m, rel=0.01)
+        assert sa.peak_Pa == pytest.approx(sb.peak_Pa, rel=0.01)
+        # the pressure reaching the tissue is spread by the layer above it, and carries the load
+        assert 0.3 * sa.peak_Pa < sa.tissue_peak_Pa < sa.peak_Pa
+        # indentation is measured at the tissue surface (below the layer): less than the approach
+        assert 0.0 < sa.indentation_m < sa.approach_m
+
+
 def test_centre_mesh_zone():
     from transfer_planner.pressure.fe import build_mesh
 

@@ -88,6 +88,14 @@ class FEContactProblem:
     tissue_thickness_m : tissue thickness h over bone, m
     tissue_poisson : tissue Poisson ratio (0 <= nu <= 0.5; 0.5 = incompressible)
     material : "neo_hookean" (finite strain) or "linear" (small strain)
+    cover_model : "winkler" (default: the cover as a Winkler layer on the core, stiffness
+        E_c / t_c) or "layer": the cover as its own elastic body (neo-Hookean, Young's modulus
+        ``cover_modulus_Pa``, Poisson ``cover_poisson``) laid on the tissue and pressed by the
+        rigid core (radius R - t_c), frictionless. A check of the Winkler conversion, with two
+        approximations: the cover is flat instead of wrapped round the core, and bonded to the
+        tissue and frictionless on the core instead of the reverse (for the cover itself one
+        face bonded and one free either way)
+    cover_poisson : Poisson ratio of a "layer" cover
     """
 
     pad_radius_m: float
@@ -97,6 +105,8 @@ class FEContactProblem:
     cover_modulus_Pa: float = 200e3
     tissue_poisson: float = 0.49
     material: str = "neo_hookean"
+    cover_model: str = "winkler"
+    cover_poisson: float = 0.49
 
     def __post_init__(self) -> None:
         check_range("pad_radius_m", self.pad_radius_m, 1e-3, 1.0, "m")
@@ -107,6 +117,26 @@ class FEContactProblem:
         check_range("tissue_poisson", self.tissue_poisson, 0.0, 0.5)
         if self.material not in MATERIALS:
             raise InputError("material", self.material, f"one of {', '.join(MATERIALS)}")
+        if self.cover_model not in ("winkler", "layer"):
+            raise InputError("cover_model", self.cover_model, "winkler or layer")
+        check_range("cover_poisson", self.cover_poisson, 0.0, 0.5)
+        if self.layered_cover and self.material != "neo_hookean":
+            raise InputError("material", self.material, "neo_hookean with cover_model layer")
+
+    @property
+    def layered_cover(self) -> bool:
+        """The cover is its own elastic body (``cover_model == "layer"`` and a cover)."""
+        return self.cover_model == "layer" and self.cover_thickness_m > 0.0
+
+    @property
+    def top_m(self) -> float:
+        """Height of the top surface the pad touches above the bone, m."""
+        return self.tissue_thickness_m + (self.cover_thickness_m if self.layered_cover else 0.0)
+
+    @property
+    def contact_radius_m(self) -> float:
+        """Radius of the rigid circle in contact: the pad (Winkler cover) or its core (layer cover)."""
+        return self.pad_radius_m - (self.cover_thickness_m if self.layered_cover else 0.0)
 
     @property
     def cover_stiffness_Pa_per_m(self) -> float:
@@ -191,6 +221,9 @@ class FEStep:
     compression). ``force_balance`` = |contact force - bone reaction| / contact force.
     ``min_J`` / ``min_stretch``: smallest volume ratio and smallest principal stretch of the
     tissue over its quadrature points (``1 - min_stretch`` is the largest compressive strain).
+    ``tissue_peak_Pa``: the pressure on the tissue at the centre (= ``peak_Pa`` unless the cover
+    is its own layer: then the normal stress at the cover/tissue interface, extrapolated from the
+    tissue element under the centre, while ``peak_Pa`` is the pressure on the core).
     """
 
     approach_m: float
@@ -205,6 +238,7 @@ class FEStep:
     min_J: float
     newton_iterations: int
     min_stretch: float
+    tissue_peak_Pa: float
     profile_x_m: np.ndarray = field(repr=False)
     profile_p_Pa: np.ndarray = field(repr=False)
 
@@ -299,6 +333,10 @@ def build_mesh(problem: FEContactProblem, mesh: FEMesh) -> MeshQuad:
         i = int(np.argmax(np.diff(ys)))
         ys = np.insert(ys, i + 1, 0.5 * (ys[i] + ys[i + 1]))
     ys[0], ys[-1] = 0.0, h
+    if problem.layered_cover:  # the cover layer on top: uniform, elements no thicker than the top tissue row
+        t = problem.cover_thickness_m
+        n_c = max(4, math.ceil(t / max(ys[-1] - ys[-2], 1e-12)))
+        ys = np.concatenate([ys, np.linspace(h, h + t, n_c + 1)[1:]])
     xs = np.asarray(_subdivide(xs, mesh.subdivide))
     ys = np.asarray(_subdivide(ys, mesh.subdivide))
     return MeshQuad.init_tensor(xs, ys)
@@ -327,7 +365,7 @@ class _Discretization:
             comp[dofs[1]] = 1
         self.comp = comp
         loc = bu.doflocs
-        h = problem.tissue_thickness_m
+        h = problem.top_m
         tol = 1e-9 * h
         fixed = (loc[1] < tol) | ((comp == 0) & (loc[0] < tol))
         self.bottom_y = np.flatnonzero((loc[1] < tol) & (comp == 1))
@@ -360,6 +398,14 @@ class _Discretization:
         self.s_X = np.stack([loc[0, sx], loc[1, sy]], axis=-1)  # (ns, 2) reference positions
         self.edges = np.stack([np.arange(0, 2 * n_edges, 2), np.arange(1, 2 * n_edges + 1, 2), np.arange(2, 2 * n_edges + 2, 2)], axis=1)
         self.centre_y_dof = sy[0]
+        # the tissue surface at the centre (below a layer cover: the cover/tissue interface)
+        ht = problem.tissue_thickness_m
+        self.tissue_centre_y_dof = int(np.flatnonzero((comp == 1) & (np.abs(loc[0]) < tol) & (np.abs(loc[1] - ht) < tol))[0])
+        yc = m.p[1, m.t].mean(axis=0)
+        self.cover_elements = yc > ht if problem.layered_cover else np.zeros(m.t.shape[1], dtype=bool)
+        below = np.flatnonzero(~self.cover_elements & (m.p[1, m.t].max(axis=0) > ht - tol))
+        self.interface_element = int(below[np.argmin(m.p[0, m.t[:, below]].min(axis=0))])  # tissue element under the centre
+        self.xq_interface = np.asarray(self.bu.mapping.F(self.bu.X))[:, self.interface_element, :]  # (2, nq)
         self.dx_contact = float(np.min(np.diff(self.s_X[0::2, 0])))  # smallest surface element
         # element quantities on the reference configuration
         self.G = np.stack([bu.basis[a][0].grad for a in range(bu.Nbfun)])  # (18, 2, 2, ne, nq)
@@ -379,8 +425,12 @@ class _Discretization:
 
 
 def _assemble_bulk(d: _Discretization, problem: FEContactProblem, U: np.ndarray, Pp: np.ndarray):
-    """Residual (Nu+Np,) and tangent (CSR) of the tissue, no contact."""
+    """Residual (Nu+Np,) and tangent (CSR) of the tissue (and a layer cover), no contact."""
     mu, inv_kappa = lame_from_young(problem.tissue_modulus_Pa, problem.tissue_poisson)
+    if problem.layered_cover:  # per-element moduli, shape (ne, 1)
+        mu_c, ik_c = lame_from_young(problem.cover_modulus_Pa, problem.cover_poisson)
+        mu = np.where(d.cover_elements, mu_c, mu)[:, None]
+        inv_kappa = np.where(d.cover_elements, ik_c, inv_kappa)[:, None]
     ue = U[d.edofs_u]  # (18, ne)
     pe = Pp[d.edofs_p - d.Nu]  # (4, ne)
     gu = np.einsum("aijeq,ae->ijeq", d.G, ue)
@@ -402,7 +452,7 @@ def _assemble_bulk(d: _Discretization, problem: FEContactProblem, U: np.ndarray,
     GB = np.einsum("aijeq,ijeq->eaq", d.G, B * dx)  # (ne, 18, nq)
     Ph = np.transpose(d.Phi, (1, 2, 0))  # (ne, nq, 4)
     Kup = np.matmul(GB, Ph)  # (ne, 18, 4)
-    Kpp = -inv_kappa * np.matmul(np.transpose(Ph, (0, 2, 1)) * dx[:, None, :], Ph)
+    Kpp = -np.matmul(np.transpose(Ph, (0, 2, 1)) * (inv_kappa * dx)[:, None, :], Ph)
     Ke = np.empty((ne, na + nb, na + nb))
     Ke[:, :na, :na] = Kuu
     Ke[:, :na, na:] = Kup
@@ -530,8 +580,10 @@ class _Solver:
         self.d = _Discretization(problem, mesh)
         mu, _ = lame_from_young(problem.tissue_modulus_Pa, problem.tissue_poisson)
         self.mu = mu
-        self.rigid = problem.cover_thickness_m == 0.0
+        self.rigid = problem.cover_thickness_m == 0.0 or problem.layered_cover
         self.small = problem.material == "linear"
+        if problem.layered_cover:
+            mu = max(mu, lame_from_young(problem.cover_modulus_Pa, problem.cover_poisson)[0])
         self.eps = (50.0 * mu / self.d.dx_contact) if self.rigid else problem.cover_stiffness_Pa_per_m
         self.lam = np.zeros(len(self.d.sx))
         self.U = np.zeros(self.d.Nu)
@@ -539,11 +591,11 @@ class _Solver:
 
     def centre(self, delta: float) -> np.ndarray:
         pr = self.problem
-        return np.array([0.0, pr.tissue_thickness_m + pr.pad_radius_m - delta])
+        return np.array([0.0, pr.top_m + pr.contact_radius_m - delta])
 
     def _residual(self, U, P, centre, lam):
         Rb, Kb, minJ = _assemble_bulk(self.d, self.problem, U, P)
-        f, Kc, p, over, x = _contact_terms(self.d, U, centre, self.problem.pad_radius_m, lam, self.eps, self.rigid, self.small)
+        f, Kc, p, over, x = _contact_terms(self.d, U, centre, self.problem.contact_radius_m, lam, self.eps, self.rigid, self.small)
         R = Rb.copy()
         R[: self.d.Nu] -= f
         return R, Kb + Kc, minJ, f, p, over, x
@@ -621,7 +673,7 @@ class _Solver:
         d, pr = self.d, self.problem
         Rb, _, minJ = _assemble_bulk(d, pr, U, P)
         lam_min = _min_stretch(d, U)
-        f, _, p, over, xg = _contact_terms(d, U, centre, pr.pad_radius_m, lam, self.eps, self.rigid, self.small)
+        f, _, p, over, xg = _contact_terms(d, U, centre, pr.contact_radius_m, lam, self.eps, self.rigid, self.small)
         q = -2.0 * float(f[d.sy].sum())  # the pad pushes the tissue down
         q_base = 2.0 * float(Rb[d.bottom_y].sum())
         pg = p
@@ -629,7 +681,7 @@ class _Solver:
         xg, pg = xg[order], pg[order]
         active = np.flatnonzero(pg > 0)
         if len(active) == 0:
-            return FEStep(delta, q, q_base, 0.0, 0.0, 0.0, -float(U[d.centre_y_dof]), 0.0, 0.0, minJ, iters, lam_min, xg[:0], pg[:0])
+            return FEStep(delta, q, q_base, 0.0, 0.0, 0.0, -float(U[d.tissue_centre_y_dof]), 0.0, 0.0, minJ, iters, lam_min, 0.0, xg[:0], pg[:0])
         i = int(active[-1])
         # contact edge between the last loaded and the next quadrature point: extrapolate p² linearly
         x_hi = xg[i + 1] if i + 1 < len(xg) else xg[i]
@@ -648,6 +700,8 @@ class _Solver:
         peak = max(a0, float(pg.max()))
         keep = xg <= x_hi
         cover = float(np.max(np.where(p > 0, over, 0.0))) if not self.rigid else 0.0
+        if pr.layered_cover:
+            cover = float(U[d.tissue_centre_y_dof] - U[d.centre_y_dof])
         pen = float(np.max(np.where(p > 0, over, 0.0))) if self.rigid else 0.0
         return FEStep(
             approach_m=delta,
@@ -656,15 +710,31 @@ class _Solver:
             peak_Pa=peak,
             mean_Pa=q / (2.0 * b),
             half_width_m=float(b),
-            indentation_m=-float(U[d.centre_y_dof]),
+            indentation_m=-float(U[d.tissue_centre_y_dof]),
             cover_compression_m=cover,
             max_penetration_m=pen,
             min_J=minJ,
             newton_iterations=iters,
             min_stretch=lam_min,
+            tissue_peak_Pa=_interface_pressure(d, pr, U, P) if pr.layered_cover else peak,
             profile_x_m=xg[keep],
             profile_p_Pa=pg[keep],
         )
+
+
+def _interface_pressure(d: _Discretization, problem: FEContactProblem, U: np.ndarray, P: np.ndarray) -> float:
+    """Normal pressure on the tissue at the centre under a layer cover, Pa: ``-sigma_yy`` (Cauchy)
+    at the quadrature points of the tissue element under the centre, fitted by ``a + b x² + c y``
+    and evaluated at the interface ``(0, h)``."""
+    e = d.interface_element
+    gu = np.einsum("aijq,a->ijq", d.G[:, :, :, e, :], U[d.edofs_u[:, e]])
+    pq = np.einsum("aq,a->q", d.Phi[:, e, :], P[d.edofs_p[:, e] - d.Nu])
+    F, J, FiT = _deformation(gu)
+    P_iso = neo_hookean(gu, lame_from_young(problem.tissue_modulus_Pa, problem.tissue_poisson)[0])[0]
+    sigma = np.einsum("ikq,jkq->ijq", P_iso + pq * J * FiT, F) / J
+    xq = d.xq_interface
+    V = np.stack([np.ones(xq.shape[1]), xq[0] ** 2, xq[1] - problem.tissue_thickness_m], axis=1)
+    return -float(np.linalg.lstsq(V, sigma[1, 1], rcond=None)[0][0])
 
 
 def _min_stretch(d: _Discretization, U: np.ndarray) -> float:

@@ -121,8 +121,12 @@ def effective_cover_modulus(young_Pa: float, poisson: float, thickness_m: float,
     A foam (``poisson <= 0.3``) compresses uniaxially: ``E_c = E``. A nearly incompressible
     bonded layer (silicone) has to flow sideways; the thin-layer estimate for a contact of
     half-width ``b`` over a layer of thickness ``t`` (bonded below, frictionless above, mean
-    pressure over mean compression) is ``E (1 + b² / (3 t²))``. This is a documented estimate,
-    not validated against a two-body FE (see the package README).
+    pressure over mean compression) is ``E (1 + b² / (3 t²))``. An estimate: against an FE with
+    the cover as its own elastic body on the back's nominal tissue (``fe`` with
+    ``cover_model="layer"``, benchmarks/bench_pressure.py section 7) the Winkler model with this
+    conversion at b = R/2 gives a peak tissue pressure +3 % (1500 N/m) to +6 % (500 N/m) above it
+    for the nominal 10 mm / 153 kPa silicone, -1 to +2 % for 5 mm / 594 kPa, +4 to +14 % for
+    15 mm / 153 kPa; a 15 mm / 54 kPa foam (E_c = E) is -1 to -9 % below.
     """
     if poisson <= 0.3 or thickness_m <= 0.0:
         return float(young_Pa)
