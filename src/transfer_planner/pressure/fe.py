@@ -21,7 +21,9 @@ symmetry):
   pressure field being their quadratic interpolant. Either way the contact zone is found by
   the solver, never prescribed. (Validated by the Winkler check in the benchmark: a bonded
   nu = 0 elastic cover layer against the Winkler law, peak within 0.6-3.2 %, half-width
-  6-15 % narrower for b/t_c = 1-6.)
+  6-15 % narrower for b/t_c = 1-6.) ``cover_model="layer"`` instead makes the cover its own
+  neo-Hookean body (flat on the tissue, bonded to it, pressed by the rigid core of radius
+  R - t_c, augmented Lagrangian), to check the Winkler conversion of a silicone cover.
 * **Contact tractions** are integrated over the deformed tissue surface with 10 Gauss points
   per quadratic surface edge; the pressure profile is reported at those points (cover) or at
   the surface nodes (rigid pad).
