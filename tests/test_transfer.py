@@ -14,19 +14,27 @@ Tolerances (written down, with their reasons):
   (ruckig guarantees limits to 1e-12 for the sizes here, README "Numerical stability");
 * CSV round trip: 12 significant digits → 1e-11 relative (plus 1e-12 absolute for zeros);
 * the posture adjustment stays on the planned path: 1e-6 rad (the polyline through 4001 path
-  points has a chord error ~ L²κ/8 ≈ 1e-8 rad for these paths).
+  points has a chord error ~ L²κ/8 ≈ 1e-8 rad for these paths);
+* seat gap: the check's forward-kinematics gap and the build's support-target gap agree to 1e-6 m
+  (the set-down ends exactly on its last support pose, whose IK residual is <= 1e-9 m; the pads are
+  horizontal there); no gap is below the robot's kinematic floor (re-derived here) by more than 1e-6 m.
 """
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import yaml
+
 from transfer_planner.case import prepare_case
+from transfer_planner.cli import main
 from transfer_planner.errors import InputError
 from transfer_planner.planning import PlanSettings, problem_from_case, solve
+from transfer_planner.robot.kinematics import frame_poses
 from transfer_planner.scenario import Scenario
 from transfer_planner.timing.csvio import parse_trajectory, to_csv_text
 from transfer_planner.timing.limits import verification_limits
@@ -34,11 +42,13 @@ from transfer_planner.timing.phases import PatientFrame, pad_offsets
 from transfer_planner.timing.retime import plan_path
 from transfer_planner.timing.transfer import (
     PHASES,
+    SEAT_GAP_TOLERANCE_M,
     SEGMENTS,
     Chair,
     TransferSettings,
     build_transfer,
     safe_stop_from,
+    seat_gap_check,
     verify_transfer,
 )
 
@@ -234,3 +244,73 @@ def test_settings_are_validated():
         TransferSettings(rate_Hz=5.0)
     with pytest.raises(InputError, match="hold_s"):
         TransferSettings(hold_s=-1.0)
+
+
+def _reach_floor_m(robot) -> float:
+    """Lowest world height a forearm pad's underside can reach with the forearm horizontal: the torso
+    pitched to its upper limit (the shoulders at their lowest), the upper arm hanging vertically
+    below the shoulder (its length from forward kinematics), minus the pad radius."""
+    pitch = next(i for i in robot.group_indices("torso") if "pitch" in robot.joint_names[i])
+    q = np.zeros(robot.n_dof)
+    q[pitch] = robot.upper[pitch]
+    side = "left"
+    frames = [f for f in robot.frame_names if f.endswith("shoulder_link") or f.endswith("elbow_link")]
+    P = frame_poses(robot, q, frames)
+    prefix = robot.pads[side].frame.split("_forearm")[0]
+    sh, el = P[f"{prefix}_shoulder_link"][0], P[f"{prefix}_elbow_link"][0]
+    return float(sh[2] - np.linalg.norm(el - sh) - robot.pads[side].radius_m)
+
+
+def test_default_set_down_reaches_the_seat_within_the_tolerance(default):
+    sc, problem, _, human, result = default
+    robot, tr = problem.placement.robot, result.trajectory
+    chair = Chair.from_scenario(sc)
+    check = seat_gap_check(tr, robot, chair, problem.bed_clearance_m)
+    assert check.name == "placement/seat_gap" and check.ok, check.describe()
+    assert check.value <= SEAT_GAP_TOLERANCE_M
+    # the same gap from the build's support targets (independent of the pads' forward kinematics)
+    assert check.value == pytest.approx(result.geometry["seat_gap_m"], abs=1e-6)
+    # physics: not below what the arms can reach at all (nursing_robot: 0.540 m, 0.040 m above seat + clearance)
+    floor = _reach_floor_m(robot) - (chair.seat_height_m + problem.bed_clearance_m)
+    assert floor == pytest.approx(0.0402, abs=1e-3)
+    assert floor - 1e-6 <= check.value
+    # the whole verification carries the check and passes
+    report = verify_transfer(tr, robot, human, chair=chair, clearance_m=problem.bed_clearance_m)
+    assert report.success and "placement/seat_gap" in report.checks, report.message
+    # set down at the end of the set-down segment: at rest, lower than at its start by set_down_m
+    seg = next(s for s in tr.segments if s.name == "set_down")
+    a, b = int(round(seg.t_start_s * tr.rate_Hz)), int(round(seg.t_end_s * tr.rate_Hz))
+    assert tr.q[a, tr.layout.human][1] - tr.q[b, tr.layout.human][1] == pytest.approx(result.geometry["set_down_m"], abs=1e-9)
+
+
+def test_every_set_down_gap_is_above_the_reach_floor(transfers):
+    for name, entry in transfers.items():
+        if isinstance(entry, str):
+            continue
+        sc, problem, _, _, result = entry
+        robot = problem.placement.robot
+        chair = Chair.from_scenario(sc)
+        check = seat_gap_check(result.trajectory, robot, chair, problem.bed_clearance_m)
+        floor = _reach_floor_m(robot) - (chair.seat_height_m + problem.bed_clearance_m)
+        assert check.value >= floor - 1e-6, name
+        assert check.value == pytest.approx(result.geometry["seat_gap_m"], abs=1e-6), name
+        assert check.ok == (check.value <= SEAT_GAP_TOLERANCE_M + 1e-6), name
+
+
+def test_a_seat_the_arms_cannot_reach_is_rejected_naming_seat_gap(tmp_path, capsys):
+    """A 0.30 m seat: the pads' underside cannot go below 0.540 m, 0.22 m above seat + clearance:
+    plan exits 3, names placement/seat_gap with that gap, and writes no trajectory.csv."""
+    data = {"plan": {"n_knots": 6}, "solver": {"n_starts": 1}, "chair": {"seat_height_m": 0.30, "hip_robot_m": [0.55, -1.6]}}
+    scenario = tmp_path / "low_seat.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    rc = main(["plan", str(scenario), "--out", str(out), "--no-figures", "--no-baselines", "--rate-hz", "25"])
+    text = capsys.readouterr().out
+    assert rc == 3, text
+    line = next(l for l in text.splitlines() if l.startswith("violated") and "placement/seat_gap" in l)
+    gap = float(line.split("placement/seat_gap")[1].split()[0])
+    assert gap >= 0.5402 - (0.30 + 0.02) - 1e-3  # at least the reach floor's 0.220 m above seat + clearance
+    assert not (out / "trajectory.csv").exists()
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["trajectory"]["status"] == "rejected"
+    assert "placement/seat_gap" in doc["trajectory"]["verification"]["violated"]

@@ -296,7 +296,8 @@ def _build_trajectory(args, scenario, problem, run_) -> _TransferOutcome:
         lines.insert(0, f"trajectory FAILED ({result.status.value}): {result.message}; no trajectory.csv written")
         return _TransferOutcome(False, False, payload, tuple(lines), timings_s=timings)
     t0 = time.perf_counter()
-    report = verify_transfer(result.trajectory, problem.placement.robot, human)
+    report = verify_transfer(result.trajectory, problem.placement.robot, human, chair=Chair.from_scenario(scenario),
+                             clearance_m=problem.bed_clearance_m)  # + placement/seat_gap
     timings["trajectory_verify"] = time.perf_counter() - t0
     payload["verification"] = report_dict(report)
     tr = result.trajectory

@@ -16,7 +16,9 @@ pad axis at contact ``+ R n``; the base joints are given, the IK moves torso and
 * **chair** — the carry configuration with the base translated so that the hip is above the seat's
   hip position (``chair.hip_robot_m``); **seated** — lowered until the lower forearm's lowest point
   is at ``seat + clearance`` (the chair mirror of the bed rule), or as low as the arms reach (found
-  by bisection with the IK; the gap left is reported, never hidden).
+  by bisection with the IK; where a static limit, e.g. a joint torque, stops it, the base steps
+  forward so the contacts sit nearer the elbows; the gap left is reported and checked:
+  ``placement/seat_gap`` in ``timing.transfer.verify_transfer``).
 
 Motions, each sampled every ``dt`` from its start and padded at rest to a whole number of samples:
 
@@ -384,16 +386,24 @@ def support_ik(human: HumanLimits, robot, frame: PatientFrame, qh, q_base, seeds
                         settings=settings)
 
 
-def _base_shift(human, robot, frame, q, qh) -> float | None:
-    """World-x base step (m) putting both contacts on their pads (between the pad ends) at ``q``;
-    ``None`` when no single step can (one pad too far forward, the other too far back)."""
+def _base_window(human, robot, frame, q, qh, margin_m: float = 1e-3) -> tuple[float, float]:
+    """World-x base steps ``(lo, hi)`` (m) between which both contacts stay on their pads (at least
+    ``margin_m`` inside the pad ends) at ``q``; ``lo > hi`` when no single step can. ``hi`` puts the
+    contacts nearest the elbows (the pads move forward under the patient)."""
     t = pad_targets(human, robot, frame, qh)
     poses = frame_poses(robot, q, [robot.pads[s].frame for s in SIDES])
     lo, hi = -math.inf, math.inf
     for s in SIDES:
-        half = 0.5 * robot.pads[s].length_m - 1e-3
+        half = 0.5 * robot.pads[s].length_m - margin_m
         along = float(poses[robot.pads[s].frame][0][0] - t[s][2][0])
         lo, hi = max(lo, -half - along), min(hi, half - along)
+    return lo, hi
+
+
+def _base_shift(human, robot, frame, q, qh) -> float | None:
+    """World-x base step (m) putting both contacts on their pads (between the pad ends) at ``q``;
+    ``None`` when no single step can (one pad too far forward, the other too far back)."""
+    lo, hi = _base_window(human, robot, frame, q, qh)
     if lo > hi:
         return None
     return 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
@@ -408,11 +418,13 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
     a joint by more than ``max_joint_step`` (rad or m) per ``step_m`` is another branch and counts
     as a failure). Where a contact would leave its pad's end the base steps along the forearms
     (world ``x``; the pads keep their place under the patient, the robot moves behind them) by the
-    least that keeps both contacts on their pads. ``accept(q, qh) -> str``: a further test of each pose (e.g. the static limits at
-    rest); a non-empty reason makes it a failure too., in steps of at most ``step_m`` (at least three steps). A
-    failed step is skipped when one of the next two succeeds (the solver's local minima are
-    sporadic); after three failures in a row, or a failure at the full drop, the largest reachable
-    drop is found by bisection to ``tol_m`` below the first failure.
+    least that keeps both contacts on their pads. ``accept(q, qh) -> str``: a further test of each
+    pose (e.g. the static limits at rest); a non-empty reason makes it a failure too, unless the pose
+    passes with the base stepped forward (the contacts nearer the elbows: a shorter lever of the
+    patient's weight on the elbow pairs and the torso pitch). Steps of at most ``step_m`` (at least
+    three steps); a failed step is skipped when one of the next two succeeds (the solver's local
+    minima are sporadic); after three failures in a row, or a failure at the full drop, the largest
+    reachable drop is found by bisection to ``tol_m`` below the first failure.
 
     Returns
     -------
@@ -429,20 +441,40 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
     """
     drop_m = max(float(drop_m), 0.0)
     qh_top = np.asarray(qh_top, float)
+    q_top = np.asarray(q_top, float)
 
     def lowered(d):
         qh = qh_top.copy()
         qh[1] -= d
         return qh
 
-    drops, qs, message = [0.0], [np.asarray(q_top, float)], ""
     bx = int(robot.group_indices("base")[0])
 
-    margins = []
+    drops, qs, message, margins = [0.0], [q_top], "", []
+
+    def passes(rr, d, limit):
+        return rr.success and float(np.max(np.abs(rr.q - qs[-1]))) <= limit and (accept is None or not accept(rr.q, lowered(d)))
+
+    def relieved(r, d, limit):
+        """``r`` failed ``accept`` (a static limit, e.g. a joint torque): solve again with the base
+        stepped forward along the forearms (world ``+x``; 1/4, 1/2, all of ``limit / 2`` or of the
+        way to the pads' elbow ends, the first that passes). The accepted pose or ``None``."""
+        lo, hi = _base_window(human, robot, frame, r.q, lowered(d), margin_m=0.01)
+        if lo > hi or hi < 1e-3:
+            return None
+        for shift in min(hi, 0.5 * limit) * np.array([0.25, 0.5, 1.0]):  # the least that passes: contacts central
+            start = qs[-1].copy()
+            start[bx] = r.q[bx] + shift
+            rr = support_ik(human, robot, frame, lowered(d), start, diagnose=False, local=True, pad_margin_m=0.0)
+            if passes(rr, d, limit):
+                margins.append(0.0)
+                return rr
+        return None
 
     def step(d):
-        """The support pose nearest to the previous one, the contact at the planner's pad margin or, if
-        that cannot be held, anywhere on the pad; a solution that jumps is a miss."""
+        """The support pose nearest to the previous one, the contact at the planner's pad margin or, if that
+        cannot be held, anywhere on the pad; a solution that jumps from the previous pose is a miss;
+        one failing ``accept`` is tried again with the contacts nearer the elbows (``relieved``)."""
         limit = max_joint_step * max(1.0, (d - drops[-1]) / step_m)
         r = jumped = None
         for margin in (frame.placement.pad_margin_m, 0.0)[1 if margins and margins[-1] == 0.0 else 0:]:
@@ -451,7 +483,8 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
             if r.success and jump <= limit:
                 why = accept(r.q, lowered(d)) if accept is not None else ""
                 if why:
-                    return dataclasses.replace(r, success=False, message=why)
+                    rr = relieved(r, d, limit)
+                    return rr if rr is not None else dataclasses.replace(r, success=False, message=why)
                 margins.append(margin)
                 return r
             if r.success:
@@ -470,7 +503,8 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
             if r.success and jump <= limit:
                 why = accept(r.q, lowered(d)) if accept is not None else ""
                 if why:
-                    return dataclasses.replace(r, success=False, message=why)
+                    rr = relieved(r, d, limit)
+                    return rr if rr is not None else dataclasses.replace(r, success=False, message=why)
                 margins.append(0.0)
                 return r
         if r.success:  # solved, but only by jumping
@@ -501,4 +535,6 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
                     drops.append(mid), qs.append(r.q)
                 else:
                     hi = mid
-    return np.asarray(drops), np.asarray(qs), np.asarray([lowered(d) for d in drops]), message, min(margins, default=frame.placement.pad_margin_m)
+
+    return (np.asarray(drops), np.asarray(qs), np.asarray([lowered(d) for d in drops]), message,
+            min(margins, default=frame.placement.pad_margin_m))

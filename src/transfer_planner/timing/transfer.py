@@ -29,7 +29,9 @@ acceleration and jerk limit by construction). Every segment starts and ends at r
 
 Carried segments are verified with the full limits (``verify_transfer``: robot limits on every
 sample, the human side on the carried samples with the given ``HumanLimits`` — the reference
-closure in ``plan``) and slowed until they pass. The base travel's direction is checked against
+closure in ``plan``) and slowed until they pass. With the chair given, ``verify_transfer`` also
+checks ``placement/seat_gap``: the set-down must end with the forearms' lowest point within
+``SEAT_GAP_TOLERANCE_M`` of ``seat + clearance`` (``plan`` rejects a transfer that stops short). The base travel's direction is checked against
 the patient plane: the in-plane part is modelled (sagittal mechanics with the base acceleration as
 D'Alembert load), a part perpendicular to it (world ``x``) is not (no out-of-plane loads in the
 model): its length is reported in ``TransferResult.geometry`` and as a warning.
@@ -389,14 +391,63 @@ def _blocks(mask: np.ndarray) -> list[slice]:
     return [slice(a, b) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1))]
 
 
-def verify_transfer(trajectory: TransferTrajectory, robot, human: HumanLimits | None, *, rel_tol: float = 1e-6) -> VerificationReport:
-    """Every robot limit on every sample; the human side (with ``human``) on the carried samples.
+SEAT_GAP_TOLERANCE_M = 0.065
+"""Largest height (m) of the lower forearm's lowest point above ``seat + clearance`` at the end of
+the set-down that still counts as set down (check ``placement/seat_gap``).
+
+A documented choice, not a measured cushion property. The shipped robots cannot get their pads
+lower than 0.540 m (``nursing_robot``: hip pitch at its +50 deg limit, upper arm vertical under the
+shoulder at 0.980 m) and 0.522 m (``nursing_robot_small``: 40 deg, shoulder at 0.872 m), i.e. 0.040
+and 0.052 m above the shipped seats' ``seat + clearance`` (0.50 and 0.47 m); the two pads under the
+patient also need their lateral spacing from the shoulders, which costs 0.5-1 cm more. 6.5 cm is
+that kinematic floor plus this spacing with ~0.5 cm to spare: a set-down ended by the robot's reach
+passes, one ended early by a joint torque (10 cm and more short on the shipped heavy patients) is
+rejected. The patient's remaining drop when the forearms withdraw is this gap plus the pad
+diameter and the clearance (the seat cushion is taken as compliant, like the mattress)."""
+
+
+def seat_gap_check(trajectory: TransferTrajectory, robot, chair: "Chair", clearance_m: float, *,
+                   tolerance_m: float = SEAT_GAP_TOLERANCE_M, rel_tol: float = 1e-6) -> LimitCheck | None:
+    """``placement/seat_gap``: at the set-down's last sample, the lowest point of the two forearm pads
+    (their cylinders from the robot's forward kinematics, world ``z``) above ``chair.seat_height_m +
+    clearance_m``, against ``tolerance_m`` (m). ``None`` when the trajectory has no set-down."""
+    from transfer_planner.robot.kinematics import frame_poses
+    from transfer_planner.robot.model import SIDES
+
+    seg = next((s for s in trajectory.segments if s.name == "set_down"), None)
+    if seg is None:
+        return None
+    i = min(int(round(seg.t_end_s * trajectory.rate_Hz)), trajectory.n - 1)
+    q = trajectory.q[i, trajectory.layout.robot]
+    poses = frame_poses(robot, q, [robot.pads[s].frame for s in SIDES])
+    low = math.inf
+    for s in SIDES:
+        p, R = poses[robot.pads[s].frame]
+        az = float(np.clip(R[2, 0], -1.0, 1.0))  # the pad axis is the frame's x
+        low = min(low, float(p[2]) - 0.5 * robot.pads[s].length_m * abs(az) - robot.pads[s].radius_m * math.sqrt(1.0 - az * az))
+    gap = low - (float(chair.seat_height_m) + float(clearance_m))
+    ok = gap <= tolerance_m + rel_tol * max(tolerance_m, 1.0)
+    return LimitCheck("placement/seat_gap", gap, float(tolerance_m), float(tolerance_m) - gap, "m", float(trajectory.t_s[i]), bool(ok))
+
+
+def verify_transfer(trajectory: TransferTrajectory, robot, human: HumanLimits | None, *, rel_tol: float = 1e-6,
+                    chair: "Chair | None" = None, clearance_m: float = 0.0,
+                    seat_gap_tolerance_m: float = SEAT_GAP_TOLERANCE_M) -> VerificationReport:
+    """Every robot limit on every sample; the human side (with ``human``) on the carried samples;
+    with ``chair``, also ``placement/seat_gap`` (``seat_gap_check``: the set-down must end within
+    ``seat_gap_tolerance_m`` of ``seat + clearance_m``).
 
     The samples are the control-rate ones (what the robot executes; ruckig's accelerations are
     piecewise linear, so the jerk from consecutive accelerations is exact on each interval).
     """
     dt = 1.0 / trajectory.rate_Hz
     reports = [verify_samples(trajectory.samples(), robot, trajectory.layout, None, rel_tol=rel_tol, dt=dt)]
+    if chair is not None:
+        c = seat_gap_check(trajectory, robot, chair, clearance_m, tolerance_m=seat_gap_tolerance_m, rel_tol=rel_tol)
+        if c is not None:
+            reports.append(VerificationReport(success=c.ok, status=VerifyStatus.OK if c.ok else VerifyStatus.VIOLATED,
+                                              message=c.describe(), checks=MappingProxyType({c.name: c}),
+                                              violated=() if c.ok else (c.name,), n_samples=1, dt_s=dt))
     if human is not None:
         for b in _blocks(trajectory.carried):
             if b.stop - b.start >= 1:
