@@ -1,8 +1,8 @@
 """The whole transfer (``timing.transfer``): six phases joined at rest, verified, safe stops, trajectory.csv.
 
-Every shipped scenario whose plan is feasible is planned once (6 knots, one IPOPT start: the
-geometry and the limits are the scenario's, only the path resolution is coarser) and turned into a
-transfer at 25 Hz; the default scenario's transfer is reused by the other tests.
+Every shipped scenario is planned once (its own knots, one IPOPT start, as ``plan`` with
+``--starts 1``) and, where the plan is feasible, turned into a transfer at 25 Hz; the default
+scenario's transfer is reused by the other tests.
 
 Tolerances (written down, with their reasons):
 
@@ -54,12 +54,17 @@ from transfer_planner.timing.transfer import (
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 RATE_HZ = 25.0
-FEASIBLE = sorted(p.name for p in SCENARIOS.glob("*.yaml") if p.name != "infeasible.yaml")
+PLAN_INFEASIBLE = {"infeasible.yaml": "contact/back/pressure",  # 4.3 kPa limits
+                   "passive_patient.yaml": "human/passive/dead_point"}  # a passive hip cannot pass its dead point
+SEAT_UNREACHABLE = {"heavy_patient.yaml", "bmi_obese_male.yaml", "bmi_overweight_male.yaml"}
+"""Transfers rejected by ``placement/seat_gap`` alone: the lowering stops early (hip-pitch torque;
+the left elbow at its limit with deeper poses only on the other elbow branch)."""
+FEASIBLE = sorted(p.name for p in SCENARIOS.glob("*.yaml") if p.name not in PLAN_INFEASIBLE)
 
 
 def _plan(path: Path):
     sc = Scenario.from_yaml(path)
-    problem = problem_from_case(prepare_case(sc), n_knots=6)
+    problem = problem_from_case(prepare_case(sc))  # the scenario's knots: the set-down depends on the plan
     result = solve(problem, dataclasses.replace(PlanSettings.from_scenario(sc), n_starts=1))
     return sc, problem, result
 
@@ -86,15 +91,25 @@ def default(transfers):
     return sc, problem, o, human, result
 
 
+@pytest.mark.parametrize("name", sorted(PLAN_INFEASIBLE))
+def test_the_infeasible_scenarios_fail_at_planning_naming_the_constraint(name):
+    _, _, result = _plan(SCENARIOS / name)
+    assert not result.success
+    assert result.constraints[PLAN_INFEASIBLE[name]].margin < 0, result.message
+
+
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_every_feasible_scenario_builds_and_verifies(transfers, name):
     entry = transfers[name]
-    if isinstance(entry, str):
-        pytest.skip(f"the plan itself is infeasible: {entry}")
-    _, problem, _, human, result = entry
+    assert not isinstance(entry, str), f"the plan is infeasible: {entry}"
+    sc, problem, _, human, result = entry
     assert result.success, result.message
-    report = verify_transfer(result.trajectory, problem.placement.robot, human)
-    assert report.success, report.message
+    report = verify_transfer(result.trajectory, problem.placement.robot, human, chair=Chair.from_scenario(sc),
+                             clearance_m=problem.bed_clearance_m)
+    if name in SEAT_UNREACHABLE:  # every limit holds but the set-down ends too far above the seat
+        assert report.violated == ("placement/seat_gap",), report.message
+    else:
+        assert report.success, report.message
     names = set(report.checks)
     # robot limits on every joint, the human side (reference closure) on the carried samples
     robot = problem.placement.robot

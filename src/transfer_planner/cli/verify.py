@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from transfer_planner.scenario import Scenario
     from transfer_planner.timing.csvio import read_trajectory
     from transfer_planner.timing.limits import verification_limits
-    from transfer_planner.timing.transfer import verify_transfer
+    from transfer_planner.timing.transfer import Chair, verify_transfer
 
     scenario = Scenario.from_yaml(args.scenario)
     if scenario.robot is None:
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     trajectory = read_trajectory(args.trajectory, case.robot)
     problem = problem_from_case(case)
     human = verification_limits(problem, trajectory.d_back_m, trajectory.d_thigh_m, scenario.limits.head_acceleration_m_s2)
-    report = verify_transfer(trajectory, case.robot, human)
+    report = verify_transfer(trajectory, case.robot, human, chair=Chair.from_scenario(scenario), clearance_m=problem.bed_clearance_m)
     if args.json:
         print(json.dumps(report_dict(report), indent=2))
     else:
