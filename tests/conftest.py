@@ -18,3 +18,19 @@ def hand_model() -> HumanModel:
         surfaces=ContactSurfaces(e_back_m=0.10, e_thigh_m=0.07, back_width_m=0.30, thigh_width_m=0.30),
         mass_kg=70.0,
     )
+
+
+@pytest.fixture(scope="session")
+def planned():
+    """The default scenario planned with 8 knots (robot included): ``(problem, optimum, timing path,
+    HumanLimits)``; shared by the timing tests (everything in it is frozen)."""
+    from transfer_planner.case import prepare_case
+    from transfer_planner.planning import PlanSettings, problem_from_case, solve
+    from transfer_planner.scenario import Scenario
+    from transfer_planner.timing import HumanLimits, plan_path
+
+    problem = problem_from_case(prepare_case(Scenario.from_mapping({})), n_knots=8)
+    result = solve(problem, PlanSettings(n_starts=1))
+    assert result.success, result.message
+    opt = result.optimum
+    return problem, opt, plan_path(opt), HumanLimits.from_problem(problem, opt.d_back_m, opt.d_thigh_m)

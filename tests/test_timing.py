@@ -53,14 +53,6 @@ LOOSE_HEAD_M_S2 = 50.0
 """Head bound that never binds here: the contact rows limit the fast robot instead."""
 
 
-@pytest.fixture(scope="module")
-def planned():
-    problem = problem_from_case(prepare_case(Scenario.from_mapping({})), n_knots=8)
-    result = solve(problem, PlanSettings(n_starts=1))
-    assert result.success, result.message
-    opt = result.optimum
-    return problem, opt, plan_path(opt), HumanLimits.from_problem(problem, opt.d_back_m, opt.d_thigh_m)
-
 
 @pytest.fixture(scope="module")
 def fast_robot(planned):

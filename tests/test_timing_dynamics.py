@@ -49,14 +49,6 @@ from transfer_planner.timing.verify import verify_samples
 ALL = ("position", "velocity", "acceleration", "torque", "human", "head")
 
 
-@pytest.fixture(scope="module")
-def planned():
-    problem = problem_from_case(prepare_case(Scenario.from_mapping({})), n_knots=8)
-    result = solve(problem, PlanSettings(n_starts=1))
-    assert result.success, result.message
-    opt = result.optimum
-    return problem, opt, plan_path(opt), HumanLimits.from_problem(problem, opt.d_back_m, opt.d_thigh_m)
-
 
 def _row_slack(human, q, qd, qdd, name, robot=None, q_robot=None):
     """Slack of a named limit, recomputed: from the loads (N), the head acceleration (m/s²), or the robot's

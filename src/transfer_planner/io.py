@@ -132,3 +132,24 @@ class OutputDir:
                 with contextlib.suppress(OSError):
                     parent.rmdir()
             raise
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (matplotlib is imported on first use)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_png_atomic(fig, path, *, dpi: float | None = None) -> Path:
+    """Render the matplotlib figure ``fig`` as PNG (``dpi``: matplotlib's default when ``None``),
+    close it and write the file atomically (``write_bytes_atomic``)."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", **({} if dpi is None else {"dpi": dpi}))
+    pyplot().close(fig)
+    return write_bytes_atomic(Path(path), buf.getvalue())

@@ -13,36 +13,20 @@ from pathlib import Path
 
 import numpy as np
 
+from transfer_planner.io import pyplot, write_png_atomic
+
 __all__ = ["heatmap_figure", "population_figure"]
 
 HATCHES = ("//", "\\\\", "xx", "..", "++", "oo", "--", "||", "**")
 
 
-def _save(fig, path: Path) -> Path:
-    import io
-
-    from transfer_planner.io import write_bytes_atomic
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    _plt().close(fig)
-    return write_bytes_atomic(path, buf.getvalue())
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def heatmap_figure(path: Path, description, summary, p: int) -> Path:
     """Write the heatmap of patient ``p`` to ``path`` (PNG)."""
     from matplotlib.patches import Patch, Rectangle
 
-    plt = _plt()
+    plt = pyplot()
     hm = summary.heatmaps[p]
     ab, at = description.axis("back"), description.axis("thigh")
     xb, xt = ab.values(), at.values()
@@ -79,7 +63,7 @@ def heatmap_figure(path: Path, description, summary, p: int) -> Path:
     if handles:
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=7, frameon=False)
     fig.tight_layout()
-    return _save(fig, path)
+    return write_png_atomic(fig, path)
 
 
 def description_link(description, p: int, slot: str) -> float:
@@ -98,7 +82,7 @@ def _edges(v: np.ndarray) -> np.ndarray:
 
 def population_figure(path: Path, description, summary, *, title: str = "best feasible placement per patient (lowest peak back pressure)") -> Path:
     """Best placement and its peak back pressure against height and BMI, per sex (PNG)."""
-    plt = _plt()
+    plt = pyplot()
     pats = description.patients
     height = np.array([p.height_m for p in pats])
     bmi = np.array([p.bmi for p in pats])
@@ -120,4 +104,4 @@ def population_figure(path: Path, description, summary, *, title: str = "best fe
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return write_png_atomic(fig, path)

@@ -13,34 +13,18 @@ The figures of an infeasible plan carry "INFEASIBLE — least-violating plan, no
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
 from transfer_planner.human.posture import posture_to_q
+from transfer_planner.io import pyplot, write_png_atomic
 
 __all__ = ["heatmap_figure", "path_figure", "snapshot_figure", "stick_points"]
 
 _INFEASIBLE = "INFEASIBLE: least-violating plan, not safe"
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    from transfer_planner.io import write_bytes_atomic
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    _plt().close(fig)
-    return write_bytes_atomic(path, buf.getvalue())
 
 
 def _title(text: str, feasible: bool) -> str:
@@ -49,7 +33,7 @@ def _title(text: str, feasible: bool) -> str:
 
 def path_figure(path: Path, table: dict, *, feasible: bool) -> Path:
     """Pressures and friction utilization per knot (``report.knot_table`` output)."""
-    plt = _plt()
+    plt = pyplot()
     pr, fu = table["pressures"], table["friction_utilization"]
     K = len(pr["back"]["peak_kPa"])
     k = np.arange(K)
@@ -75,7 +59,7 @@ def path_figure(path: Path, table: dict, *, feasible: bool) -> Path:
     ax.legend(loc="best", fontsize=8)
     fig.suptitle(_title("Pressure and friction along the posture path", feasible))
     fig.tight_layout()
-    return _save(fig, path)
+    return write_png_atomic(fig, path, dpi=110)
 
 
 def stick_points(human, q):
@@ -101,7 +85,7 @@ def snapshot_figure(path: Path, nlp, result, table: dict, *, feasible: bool, n_s
     from transfer_planner.human.mechanics import contact_points
     from transfer_planner.robot.ik import contact_normals
 
-    plt = _plt()
+    plt = pyplot()
     problem, o = nlp.problem, result.optimum
     human = problem.human
     K = problem.n_knots
@@ -152,14 +136,14 @@ def snapshot_figure(path: Path, nlp, result, table: dict, *, feasible: bool, n_s
     fig.legend(uniq.values(), uniq.keys(), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle(_title(f"Posture snapshots (arrows: forces on the person, {0.25:g} m = one body weight)", feasible))
     fig.tight_layout(rect=(0, 0.08, 1, 0.95))
-    return _save(fig, path)
+    return write_png_atomic(fig, path, dpi=110)
 
 
 def heatmap_figure(path: Path, heat, optimum, *, limit_kPa: float, feasible: bool) -> Path:
     """Peak back pressure over ``(d_b, d_t)`` (``gridcheck.ContactHeatmap``), the plan's contacts marked."""
     from matplotlib.patches import Patch
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5.5))
     Z = np.where(np.isfinite(heat.peak_back_Pa), heat.peak_back_Pa * 1e-3, np.nan).T  # rows: d_t
     extent = (heat.d_back_m[0], heat.d_back_m[-1], heat.d_thigh_m[0], heat.d_thigh_m[-1])
@@ -183,4 +167,4 @@ def heatmap_figure(path: Path, heat, optimum, *, limit_kPa: float, feasible: boo
                         f"cells failing: {worst or 'none'}\n(human-side constraints; the robot is not re-solved per cell)",
                         feasible), fontsize=9)
     fig.tight_layout()
-    return _save(fig, path)
+    return write_png_atomic(fig, path, dpi=110)

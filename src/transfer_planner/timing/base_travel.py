@@ -44,6 +44,7 @@ import numpy as np
 from transfer_planner.errors import InputError
 from transfer_planner.human.mechanics import load_family
 from transfer_planner.timing.limits import HumanLimits
+from transfer_planner.timing.retime import LOAD_ROWS
 
 COMFORT_JERK_M_S3 = 0.5
 """Jerk bound of the base travel, m/s³: "a ≤ 1 m/s², jerk ≤ 0.5 m/s³ not felt uncomfortable by most
@@ -53,7 +54,6 @@ jerk", Appl Ergon 106, and Bae et al., arXiv:2001.03908 (secondary source; the l
 is 0.42 m/s³, public-transport longitudinal 0.3–0.9 m/s³). Not derived from the mechanics, which
 has no jerk dependence."""
 
-LOAD_ROWS = ("N_back", "f_back", "N_thigh", "f_thigh")
 HEAD_ROW = "patient/head_acceleration"
 
 

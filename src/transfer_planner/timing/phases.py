@@ -476,17 +476,22 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
         cannot be held, anywhere on the pad; a solution that jumps from the previous pose is a miss;
         one failing ``accept`` is tried again with the contacts nearer the elbows (``relieved``)."""
         limit = max_joint_step * max(1.0, (d - drops[-1]) / step_m)
+
+        def take(r, margin):
+            """Accept ``r`` (or relieve it where ``accept`` names a limit it fails); ``margin``: its pad margin."""
+            why = accept(r.q, lowered(d)) if accept is not None else ""
+            if why:
+                rr = relieved(r, d, limit)
+                return rr if rr is not None else dataclasses.replace(r, success=False, message=why)
+            margins.append(margin)
+            return r
+
         r = jumped = None
         for margin in (frame.placement.pad_margin_m, 0.0)[1 if margins and margins[-1] == 0.0 else 0:]:
             r = support_ik(human, robot, frame, lowered(d), qs[-1], diagnose=False, local=True, pad_margin_m=margin)
             jump = float(np.max(np.abs(r.q - qs[-1])))
             if r.success and jump <= limit:
-                why = accept(r.q, lowered(d)) if accept is not None else ""
-                if why:
-                    rr = relieved(r, d, limit)
-                    return rr if rr is not None else dataclasses.replace(r, success=False, message=why)
-                margins.append(margin)
-                return r
+                return take(r, margin)
             if r.success:
                 jumped = dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")
         # the contacts would leave the pads' ends: step the base along the forearms (world x) by the
@@ -501,12 +506,7 @@ def support_path(human, robot, frame, qh_top, q_top, drop_m: float, *, step_m: f
             r = support_ik(human, robot, frame, lowered(d), start, diagnose=False, local=True, pad_margin_m=0.0)
             jump = float(np.max(np.abs(r.q - qs[-1])))
             if r.success and jump <= limit:
-                why = accept(r.q, lowered(d)) if accept is not None else ""
-                if why:
-                    rr = relieved(r, d, limit)
-                    return rr if rr is not None else dataclasses.replace(r, success=False, message=why)
-                margins.append(0.0)
-                return r
+                return take(r, 0.0)
         if r.success:  # solved, but only by jumping
             jump = float(np.max(np.abs(r.q - qs[-1])))
             return dataclasses.replace(r, success=False, message=f"the support pose jumps by {jump:.2f} rad (another IK branch)")

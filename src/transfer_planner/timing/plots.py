@@ -11,11 +11,11 @@ A trajectory that failed verification carries "REJECTED" in the title.
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
+from transfer_planner.io import pyplot, write_png_atomic
 from transfer_planner.timing.transfer import PHASES, contact_series
 
 __all__ = ["contacts_figure", "joints_figure"]
@@ -23,22 +23,6 @@ __all__ = ["contacts_figure", "joints_figure"]
 _SHADES = ("#f2f2f2", "#ffffff")
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    from transfer_planner.io import write_bytes_atomic
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    _plt().close(fig)
-    return write_bytes_atomic(path, buf.getvalue())
 
 
 def _phases(ax, trajectory, label: bool) -> None:
@@ -61,7 +45,7 @@ def _phase_key(fig) -> None:
 
 def joints_figure(path, trajectory, robot, *, rejected: bool = False) -> Path:
     """Joint positions and velocities over time (module docstring)."""
-    plt = _plt()
+    plt = pyplot()
     t = trajectory.t_s
     prism = np.array([k == "prismatic" for k in robot.joint_types])
     groups = [("revolute joints", ~prism, "rad"), ("base (prismatic)", prism, "m")]
@@ -88,12 +72,12 @@ def joints_figure(path, trajectory, robot, *, rejected: bool = False) -> Path:
     fig.suptitle(("REJECTED (fails verification): " if rejected else "") + head, fontsize=11)
     fig.tight_layout(rect=(0, 0.025, 1, 1))
     _phase_key(fig)
-    return _save(fig, Path(path))
+    return write_png_atomic(fig, Path(path), dpi=110)
 
 
 def contacts_figure(path, trajectory, human, *, rejected: bool = False) -> Path:
     """Dynamic contact pressure and friction utilization over time with the limits (module docstring)."""
-    plt = _plt()
+    plt = pyplot()
     c = contact_series(trajectory, human)
     t = c["t_s"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
@@ -115,4 +99,4 @@ def contacts_figure(path, trajectory, human, *, rejected: bool = False) -> Path:
     fig.suptitle(("REJECTED (fails verification): " if rejected else "") + title, fontsize=11)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     _phase_key(fig)
-    return _save(fig, Path(path))
+    return write_png_atomic(fig, Path(path), dpi=110)
