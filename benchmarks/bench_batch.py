@@ -41,17 +41,9 @@ import time  # noqa: E402
 from concurrent.futures import ThreadPoolExecutor  # noqa: E402
 
 import numpy as np  # noqa: E402
+from _timing import median_time  # noqa: E402
 
 GRID = ["d_b=0.15:0.45:81", "d_t=0.1:0.35:81", "hip=60:120:31"]
-
-
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def gemm_flops(threads: int, repeats: int, shape: tuple[int, int, int]) -> float:
@@ -69,13 +61,13 @@ def gemm_flops(threads: int, repeats: int, shape: tuple[int, int, int]) -> float
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(work, range(threads)))  # warm up
-        t = _median_time(lambda: list(pool.map(work, range(threads))), repeats)
+        t = median_time(lambda: list(pool.map(work, range(threads))), repeats)
     return threads * reps * 2 * m * k * n / t
 
 
 def tanh_ns(dtype) -> float:
     x = np.linspace(-3, 3, 1 << 20).astype(dtype)
-    t = _median_time(lambda: np.tanh(x, out=x), 5)
+    t = median_time(lambda: np.tanh(x, out=x), 5)
     return 1e9 * t / x.size
 
 
@@ -142,7 +134,7 @@ def main(argv=None) -> int:
     evaluate_rows(d, 0, d.block_size)  # build the patient context once
     n = d.n_rows
     for th in sorted({1, args.threads}):
-        t = _median_time(lambda: evaluate_rows(d, 0, n, threads=th), args.repeats)
+        t = median_time(lambda: evaluate_rows(d, 0, n, threads=th), args.repeats)
         res[f"batch_rows_per_s_threads{th}"] = n / t
     # CPU seconds per placement (one thread): what a core delivers when it is not shared; the
     # machine's capacity is cpu_count times this (wall-clock rates above depend on the load)
@@ -159,7 +151,7 @@ def main(argv=None) -> int:
             k[0] += 1
             run_batch(d, f"{tmp}/run{k[0]}", progress=False, figures=False, threads=args.threads)
 
-        res["run_batch_rows_per_s"] = n / _median_time(full_run, args.repeats)
+        res["run_batch_rows_per_s"] = n / median_time(full_run, args.repeats)
 
     # per-sample baseline: forces.evaluate_forces per placement of the same grid
     cols = evaluate_rows(d, 0, n)
@@ -171,7 +163,7 @@ def main(argv=None) -> int:
                                       "theta_k": float(cols["knee_deg"][i]), "theta_n": float(cols["neck_deg"][i])}
         s["forces"]["contacts_m"] = {"d_back": float(cols["d_back_m"][i]), "d_thigh": float(cols["d_thigh_m"][i])}
         cases.append(prepare_case(Scenario.from_mapping(s)))  # case preparation is not timed
-    t = _median_time(lambda: [evaluate_forces(c) for c in cases], args.repeats)
+    t = median_time(lambda: [evaluate_forces(c) for c in cases], args.repeats)
     res["per_sample_rows_per_s"] = len(cases) / t
     res["speedup_batch_vs_per_sample"] = res[f"batch_rows_per_s_threads{args.threads}"] / res["per_sample_rows_per_s"]
 
@@ -179,7 +171,7 @@ def main(argv=None) -> int:
     net = patient_context(d, 0).net
     B = d.block_size
     X = np.ones((8, B), np.float32)
-    t = _median_time(lambda: [net(X) for _ in range(50)], args.repeats) / 50
+    t = median_time(lambda: [net(X) for _ in range(50)], args.repeats) / 50
     flops = network_flops_per_row(d)
     res["network_flops_per_row"] = flops
     res["network_activations_per_row"] = activations_per_row(d)
@@ -199,7 +191,7 @@ def main(argv=None) -> int:
     from transfer_planner.batch.robot_pass import evaluate_robot_rows
 
     evaluate_robot_rows(rd, 0, 1)
-    t = _median_time(lambda: evaluate_robot_rows(rd, 0, rd.n_rows), max(1, args.repeats // 2))
+    t = median_time(lambda: evaluate_robot_rows(rd, 0, rd.n_rows), max(1, args.repeats // 2))
     res["robot_pass_rows_per_s"] = rd.n_rows / t
 
     if args.memory:

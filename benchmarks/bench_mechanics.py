@@ -11,7 +11,6 @@ reported per sample (running it on 1e6 samples would take minutes and measure th
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
@@ -19,6 +18,7 @@ import numpy as np
 from transfer_planner.human.anthropometry import from_subject
 from transfer_planner.human.mechanics import build_loads_function, loads, loads_batch
 from transfer_planner.human.posture import posture_to_q
+from _timing import median_time  # noqa: E402
 
 
 def random_states(model, n: int, seed: int = 0):
@@ -31,15 +31,6 @@ def random_states(model, n: int, seed: int = 0):
     d_t = rng.uniform(0.3, 0.8, n) * model.thigh.length_m
     M_h = rng.uniform(-60.0, 60.0, n)
     return q, qd, qdd, d_b, d_t, M_h
-
-
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

@@ -26,16 +26,7 @@ from transfer_planner.surrogate.evaluate import build_casadi_function, evaluate_
 from transfer_planner.surrogate.metrics import regression_metrics
 from transfer_planner.surrogate.train import load_training_data
 from transfer_planner.surrogate.weights import load_weights
-
-
-def median_time(fn, repeats: int, inner: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        times.append((time.perf_counter() - t) / inner)
-    return float(np.median(times))
+from _timing import median_time  # noqa: E402
 
 
 def casadi_timings(weights, X: np.ndarray, repeats: int = 7) -> dict[str, float]:

@@ -31,8 +31,6 @@ machine is shared and noisy: compare ratios, not absolute numbers).
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 import ruckig
@@ -45,17 +43,9 @@ from transfer_planner.timing import HumanLimits, JerkLimits, RetimeSettings, Seg
 from transfer_planner.timing.baselines import uniform_time_scaling
 from transfer_planner.timing.limits import verification_limits
 from transfer_planner.timing.retime import build_constraints, solve_toppra
+from _timing import median_time  # noqa: E402
 
 SCENARIO = "scenarios/forces_default.yaml"
-
-
-def _median_s(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def _plan():
@@ -105,7 +95,7 @@ def bench_toppra(repeats: int) -> None:
             res = retime(path, robot, human, settings)
             assert res.status.value == "ok", res.message
 
-        t_bare, t_human, t_all, t_full = (_median_s(f, repeats) for f in (bare, with_human, with_all, full))
+        t_bare, t_human, t_all, t_full = (median_time(f, repeats) for f in (bare, with_human, with_all, full))
         print(f"{n:>10} {t_bare * 1e3:>9.2f} {t_human * 1e3:>9.2f} {t_human / t_bare:>6.2f} {t_all * 1e3:>8.2f} {t_all / t_bare:>6.2f} "
               f"{t_full * 1e3:>10.2f} {t_full / t_bare:>6.2f} {duration['bare']:>9.4f} {duration['human']:>10.4f} {duration['all']:>8.4f}")
 
@@ -130,11 +120,11 @@ def bench_verify(repeats: int, n_samples: int = 3000) -> None:
 
     groups = ("position", "velocity", "acceleration", "torque", "human", "head")  # no jerk: toppra's output is not jerk-limited
     run(human, "warm-up", groups)()  # builds the pinocchio model once
-    t_robot = _median_s(run(None, "robot only", ("position", "velocity", "acceleration")), repeats)
-    t_sur = _median_s(run(human, "surrogate", groups), repeats)
-    t_ref = _median_s(run(reference, "reference", groups), repeats)
-    t_sq_sur = _median_s(lambda: human.squeeze_N(S.position[:, hb]), repeats)
-    t_sq_ref = _median_s(lambda: reference.squeeze_N(S.position[:, hb]), repeats)
+    t_robot = median_time(run(None, "robot only", ("position", "velocity", "acceleration")), repeats)
+    t_sur = median_time(run(human, "surrogate", groups), repeats)
+    t_ref = median_time(run(reference, "reference", groups), repeats)
+    t_sq_sur = median_time(lambda: human.squeeze_N(S.position[:, hb]), repeats)
+    t_sq_ref = median_time(lambda: reference.squeeze_N(S.position[:, hb]), repeats)
     print(f"{'':>28} {'ms':>8} {'us/sample':>10} {'ratio':>6}")
     for name, t in (("robot position/vel/acc only", t_robot), ("all, surrogate (baseline)", t_sur), ("all, reference closure", t_ref),
                     ("squeeze, surrogate", t_sq_sur), ("squeeze, reference", t_sq_ref)):
@@ -224,7 +214,7 @@ def bench_ruckig(robot, n_calls: int, repeats: int) -> None:
             for a, v in zip(Q0, V):
                 planner.safe_stop(a, v)
 
-        t_bare, t_move, t_stop = (_median_s(f, repeats) / n_calls for f in (bare, move, stop))
+        t_bare, t_move, t_stop = (median_time(f, repeats) / n_calls for f in (bare, move, stop))
         print(f"{name:>7} {t_bare * 1e6:>8.2f} {t_move * 1e6:>8.2f} {t_move / t_bare:>6.2f} {t_stop * 1e6:>8.2f} "
               f"{1 / t_bare:>12.0f} {1 / t_move:>12.0f}")
 

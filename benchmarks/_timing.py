@@ -1,0 +1,18 @@
+"""Shared by the benchmark scripts (run as ``python benchmarks/bench_x.py``, so this folder is on
+``sys.path``): the median wall time of repeated calls."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+
+def median_time(fn, repeats: int, inner: int = 1) -> float:
+    """Median over ``repeats`` of the wall time of one call of ``fn`` (averaged over ``inner`` calls), s."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - t0) / inner)
+    return statistics.median(times)
