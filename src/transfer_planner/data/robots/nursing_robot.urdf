@@ -138,6 +138,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.07"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.07"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "shoulder" (joint 2 of 2); positive roll moves the elbow towards +y -->
   <joint name="left_shoulder_roll" type="revolute">
@@ -180,6 +184,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "elbow" (joint 2 of 2): at zero the forearm points along +x, at 90 deg to the upper arm -->
   <joint name="left_elbow_pitch" type="revolute">
@@ -199,6 +207,10 @@
       <origin xyz="0.29 0 0" rpy="0 1.5708 0"/>
       <geometry><cylinder radius="0.05" length="0.58"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.29 0 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.05" length="0.58"/></geometry>
+    </collision>
   </link>
   <!-- padded support cylinder: frame at the pad centre, +x = forearm axis (elbow to hand), radius 0.06 m, length 0.5 m -->
   <joint name="left_forearm_pad_joint" type="fixed">
@@ -239,6 +251,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.04"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "wrist" (joint 2 of 2) -->
   <joint name="left_wrist_yaw" type="revolute">
@@ -258,6 +274,10 @@
       <origin xyz="0.08 0 0" rpy="0 0 0"/>
       <geometry><box size="0.16 0.08 0.03"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.08 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 0.08 0.03"/></geometry>
+    </collision>
   </link>
   <!-- ===== right arm: three 2R coupled joint pairs (shoulder, elbow, wrist) ===== -->
   <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 250 N.m each, joint effort = sum = 500 N.m -->
@@ -278,6 +298,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.07"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.07"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "shoulder" (joint 2 of 2); positive roll moves the elbow towards +y -->
   <joint name="right_shoulder_roll" type="revolute">
@@ -320,6 +344,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "elbow" (joint 2 of 2): at zero the forearm points along +x, at 90 deg to the upper arm -->
   <joint name="right_elbow_pitch" type="revolute">
@@ -339,6 +367,10 @@
       <origin xyz="0.29 0 0" rpy="0 1.5708 0"/>
       <geometry><cylinder radius="0.05" length="0.58"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.29 0 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.05" length="0.58"/></geometry>
+    </collision>
   </link>
   <!-- padded support cylinder: frame at the pad centre, +x = forearm axis (elbow to hand), radius 0.06 m, length 0.5 m -->
   <joint name="right_forearm_pad_joint" type="fixed">
@@ -379,6 +411,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.04"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "wrist" (joint 2 of 2) -->
   <joint name="right_wrist_yaw" type="revolute">
@@ -398,5 +434,9 @@
       <origin xyz="0.08 0 0" rpy="0 0 0"/>
       <geometry><box size="0.16 0.08 0.03"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.08 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 0.08 0.03"/></geometry>
+    </collision>
   </link>
 </robot>

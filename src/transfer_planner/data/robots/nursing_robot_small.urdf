@@ -120,6 +120,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "shoulder" (joint 2 of 2); positive roll moves the elbow towards +y -->
   <joint name="r_shoulder_roll" type="revolute">
@@ -162,6 +166,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.05"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.05"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "elbow" (joint 2 of 2): at zero the forearm points along +x, at 90 deg to the upper arm -->
   <joint name="r_elbow_pitch" type="revolute">
@@ -181,6 +189,10 @@
       <origin xyz="0.24 0 0" rpy="0 1.5708 0"/>
       <geometry><cylinder radius="0.04" length="0.48"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.24 0 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.04" length="0.48"/></geometry>
+    </collision>
   </link>
   <!-- padded support cylinder: frame at the pad centre, +x = forearm axis (elbow to hand), radius 0.05 m, length 0.4 m -->
   <joint name="r_forearm_pad_joint" type="fixed">
@@ -221,6 +233,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.035"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "wrist" (joint 2 of 2) -->
   <joint name="r_wrist_yaw" type="revolute">
@@ -240,6 +256,10 @@
       <origin xyz="0.06 0 0" rpy="0 0 0"/>
       <geometry><box size="0.12 0.07 0.03"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.07 0.03"/></geometry>
+    </collision>
   </link>
   <!-- ===== left arm: three 2R coupled joint pairs (shoulder, elbow, wrist) ===== -->
   <!-- 2R coupled pair "shoulder" (joint 1 of 2): two motors of 120 N.m each, joint effort = sum = 240 N.m -->
@@ -260,6 +280,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "shoulder" (joint 2 of 2); positive roll moves the elbow towards +y -->
   <joint name="l_shoulder_roll" type="revolute">
@@ -302,6 +326,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.05"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.05"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "elbow" (joint 2 of 2): at zero the forearm points along +x, at 90 deg to the upper arm -->
   <joint name="l_elbow_pitch" type="revolute">
@@ -321,6 +349,10 @@
       <origin xyz="0.24 0 0" rpy="0 1.5708 0"/>
       <geometry><cylinder radius="0.04" length="0.48"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.24 0 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.04" length="0.48"/></geometry>
+    </collision>
   </link>
   <!-- padded support cylinder: frame at the pad centre, +x = forearm axis (elbow to hand), radius 0.05 m, length 0.4 m -->
   <joint name="l_forearm_pad_joint" type="fixed">
@@ -361,6 +393,10 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.035"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
+    </collision>
   </link>
   <!-- 2R coupled pair "wrist" (joint 2 of 2) -->
   <joint name="l_wrist_yaw" type="revolute">
@@ -380,5 +416,9 @@
       <origin xyz="0.06 0 0" rpy="0 0 0"/>
       <geometry><box size="0.12 0.07 0.03"/></geometry>
     </visual>
+    <collision>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.07 0.03"/></geometry>
+    </collision>
   </link>
 </robot>

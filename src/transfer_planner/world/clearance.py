@@ -1,0 +1,173 @@
+"""Clearances along a trajectory: for every named pair, the minimum clearance, the maximum penetration
+depth and when they occur (the verification report's collision check, issue 15 §6).
+
+One pinocchio ``GeometryModel`` is built for the whole trajectory; per sample the robot is placed by
+``updateGeometryPlacements``, the person's shapes by their poses at that time, and coal computes
+every pair's signed distance (``computeDistances``). Witness points are recomputed only at each
+pair's extreme sample. Declared contacts are reported apart during their windows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from transfer_planner.errors import InputError
+from transfer_planner.world.collision import ShapePair, as_pairs, build_scene
+from transfer_planner.world.distance import declared_mask
+from transfer_planner.world.shapes import Shape
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PairHistory:
+    """One pair along the trajectory (over the samples where it is checked, or where it is declared).
+
+    Attributes
+    ----------
+    pair : ShapePair
+    declared : bool
+        These are the samples inside the pair's declared-contact window.
+    n_samples : int
+        Samples counted (0: the pair never was in this role; the other fields are then inf/nan).
+    min_distance_m : float
+        Smallest signed distance, m (negative: penetrating).
+    time_min_s : float
+        When it occurs, s (the first such sample).
+    max_penetration_m : float
+        Largest penetration depth, m (0 when the pair never touches); ``= max(0, -min_distance_m)``.
+    point_a_m, point_b_m : ndarray, shape (3,)
+        Witness points on ``pair.a`` and ``pair.b`` at ``time_min_s``, world frame, m.
+    """
+
+    pair: ShapePair
+    declared: bool
+    n_samples: int
+    min_distance_m: float
+    time_min_s: float
+    max_penetration_m: float
+    point_a_m: np.ndarray
+    point_b_m: np.ndarray
+
+    @property
+    def name(self) -> str:
+        return self.pair.name
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TrajectoryClearances:
+    """Every pair along a trajectory.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+    pairs : tuple of ShapePair
+        Column order of ``distances_m``.
+    distances_m : ndarray, shape (n, n_pairs)
+        Signed distance of every pair at every sample, m.
+    declared : ndarray of bool, shape (n, n_pairs)
+        Sample ``i`` of pair ``k`` lies in a declared-contact window.
+    checked : tuple of PairHistory
+        Each pair over its undeclared samples (pairs never undeclared are left out).
+    contacts : tuple of PairHistory
+        Each declared pair over its declared samples.
+    """
+
+    t_s: np.ndarray
+    pairs: tuple[ShapePair, ...]
+    distances_m: np.ndarray
+    declared: np.ndarray
+    checked: tuple[PairHistory, ...]
+    contacts: tuple[PairHistory, ...]
+
+    def violations(self, margin_m: float = 0.0) -> tuple[PairHistory, ...]:
+        """Checked pairs whose minimum clearance is below ``margin_m`` (m), the deepest first."""
+        return tuple(sorted((h for h in self.checked if h.min_distance_m < margin_m), key=lambda h: h.min_distance_m))
+
+    @property
+    def closest(self) -> PairHistory | None:
+        """The checked pair with the smallest minimum clearance."""
+        return min(self.checked, key=lambda h: h.min_distance_m, default=None)
+
+    def history(self, name: str, declared: bool = False) -> PairHistory:
+        for h in (self.contacts if declared else self.checked):
+            if h.name == name or h.pair.matches(ShapePair(*name.split("<->"))):
+                return h
+        raise KeyError(name)
+
+
+def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], Sequence[Shape]] | Sequence,
+                          world_shapes: Sequence[Shape], pairs, declared=()) -> TrajectoryClearances:
+    """Signed distances of ``pairs`` at every sample of a trajectory.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    t_s : array_like, shape (n,)
+        Sample times, s, increasing.
+    robot_q : array_like, shape (n, n_dof)
+        Robot configuration per sample, our joint order.
+    person_shapes : callable ``t_s -> sequence of Shape``, or a sequence of n such sequences
+        The person's shapes at each sample (same names and sizes throughout; only poses change).
+        An empty sequence (or a callable returning one) means no person.
+    world_shapes : sequence of Shape
+        Static shapes (bed, mattress, chair, obstacles).
+    pairs : iterable of ShapePair or (a, b)
+    declared : iterable of DeclaredContact or (a, b)
+
+    Returns
+    -------
+    TrajectoryClearances
+    """
+    t = np.asarray(t_s, dtype=float).reshape(-1)
+    q = robot.check_q(robot_q, "robot_q")
+    q = q[None] if q.ndim == 1 else q
+    if q.shape[0] != t.size or t.size == 0:
+        raise InputError("robot_q", q.shape, f"expected one row per sample ({t.size})")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise InputError("t_s", "not increasing", "sample times must increase")
+    if callable(person_shapes):
+        def shapes_at(i: int):
+            return list(person_shapes(float(t[i])))
+    elif len(person_shapes) == 0:
+        def shapes_at(i: int):
+            return []
+    else:
+        per_sample = [list(s) for s in person_shapes]
+        if len(per_sample) != t.size:
+            raise InputError("person_shapes", len(per_sample), f"expected a callable or one shape list per sample ({t.size})")
+
+        def shapes_at(i: int):
+            return per_sample[i]
+    pairs = as_pairs(pairs)
+    first = shapes_at(0)
+    scene = build_scene(robot, first, world_shapes, pairs)
+    mask = declared_mask(pairs, declared, t)
+    n, m = t.size, len(pairs)
+    dist = np.empty((n, m))
+    for i in range(n):
+        scene.update(q[i], first if i == 0 else shapes_at(i))
+        dist[i] = scene.distances()
+
+    def history(k: int, rows: np.ndarray, is_declared: bool) -> PairHistory:
+        if not rows.any():
+            nan3 = np.full(3, np.nan)
+            return PairHistory(pairs[k], is_declared, 0, math.inf, math.nan, 0.0, nan3, nan3)
+        col = np.where(rows, dist[:, k], np.inf)
+        i = int(np.argmin(col))
+        scene.update(q[i], shapes_at(i))
+        d, pa, pb = scene.witness(k)
+        pa.setflags(write=False)
+        pb.setflags(write=False)
+        return PairHistory(pairs[k], is_declared, int(rows.sum()), float(col[i]), float(t[i]),
+                           max(0.0, -float(col[i])), pa, pb)
+
+    checked = tuple(history(k, ~mask[:, k], False) for k in range(m) if (~mask[:, k]).any())
+    contacts = tuple(history(k, mask[:, k], True) for k in range(m) if mask[:, k].any())
+    t.setflags(write=False)
+    dist.setflags(write=False)
+    mask.setflags(write=False)
+    return TrajectoryClearances(t_s=t, pairs=pairs, distances_m=dist, declared=mask, checked=checked,
+                                contacts=contacts)
