@@ -35,10 +35,13 @@ norms, ≤ 1e-10 m):
 **Smoothing.** ``smoothing_m = k > 0`` replaces each ``min``/``max`` over candidate features (outside)
 and separating axes (inside) by the smooth ``(a + b ∓ sqrt((a - b)² + k²)) / 2``, shifted down by
 ``k/2`` per reduction level so the result is conservative: ``d - smoothing_error_bound_m(pair, k) <=
-d_k <= d``. The smoothed distance is C∞ in the candidates (the candidate distances themselves
-stay C¹ as above) and so removes the kinks where features tie; across the surface (the switch from
-the outside to the inside formula) it may jump by at most the same bound. ``k = 1e-3`` m gives a
-bound of a few millimetres; the clamps are never smoothed (the envelope theorem makes them C¹).
+d_k <= d``. This removes the kinks where two *different* features tie (two vertices equally near,
+a vertex and an edge, two separating axes inside): the smooth min/max is C∞ in its arguments. It
+does not remove a kink inside one segment–segment candidate, i.e. where two box edges (or a
+capsule axis and an edge) are parallel and their closest points jump from one end to the other.
+Across the surface (the switch from the outside to the inside formula) the smoothed value may jump
+by at most the same bound. ``k = 1e-3`` m gives a bound of a few millimetres; the clamps are never
+smoothed (the envelope theorem makes them C¹).
 """
 
 from __future__ import annotations
@@ -56,8 +59,11 @@ NORM_EPS_M = 1e-10
 """``sqrt(|v|² + eps²)`` keeps every norm differentiable at 0; it adds at most ``eps`` to a distance, m."""
 
 _PARALLEL_EPS = 1e-12
-"""Relative ``|d1 × d2|²`` below which two segments count as parallel (the closest pair is then not
-unique; any minimiser gives the same distance)."""
+"""Floor of ``|d1 × d2|² / (|d1|² |d2|²)`` (sin² of the angle between two segments) in the first
+parameter's denominator. Below it (sin < 1e-6) the first parameter is damped instead of divided by
+~0 (at parallel segments any parameter whose partner is re-solved gives the minimum); the value
+errs there by at most ``length · sin`` ≤ 1e-6 × the length, and the parameter stays continuous, so
+the gradient does too (the parameter is the minimiser where the floor takes over)."""
 
 _AXIS_EPS = 1e-9
 """Relative length below which a cross-product separating axis is degenerate and skipped."""
@@ -131,15 +137,14 @@ def segment_segment_distance(p1, q1, p2, q2):
 
     The exact minimiser of ``|p1 + s d1 - p2 - t d2|²`` over ``[0, 1]²``: unconstrained ``s``
     clamped, ``t`` from ``s``; if ``t`` leaves ``[0, 1]`` it is clamped and ``s`` re-solved and
-    clamped. Parallel segments take ``s = 0`` first (the minimum value is the same).
+    clamped. Near-parallel segments damp the first step (``_PARALLEL_EPS``).
     """
     p1, q1, p2, q2 = _vec(p1), _vec(q1), _vec(p2), _vec(q2)
     d1, d2, r = q1 - p1, q2 - p2, p1 - p2
     a, e = ca.dot(d1, d1), ca.dot(d2, d2)
     b, c, f = ca.dot(d1, d2), ca.dot(d1, r), ca.dot(d2, r)
-    denom = a * e - b * b
-    parallel = denom <= _PARALLEL_EPS * a * e
-    s = ca.if_else(parallel, 0.0, _clamp01((b * f - c * e) / ca.fmax(denom, _PARALLEL_EPS * a * e + 1e-300)))
+    denom = ca.fmax(a * e - b * b, _PARALLEL_EPS * a * e)  # continuous through parallel: see _PARALLEL_EPS
+    s = _clamp01((b * f - c * e) / denom)
     t = (b * s + f) / e
     s = ca.if_else(t < 0.0, _clamp01(-c / a), ca.if_else(t > 1.0, _clamp01((b - c) / a), s))
     t = _clamp01(t)

@@ -31,6 +31,8 @@
     shoulder 2 x 250 = 500 N.m, elbow 2 x 120 = 240 N.m, wrist 2 x 30 = 60 N.m (effort below).
     Hip pitch 900 N.m (carries torso, arms and patient), waist yaw 300 N.m.
   * zero configuration: torso upright, upper arms hanging along -z, forearms horizontal along +x.
+  * collision: every link with a body has one <collision> element equal to its visual (the solid
+    its inertia is computed for); see README.md "Collision geometry".
 -->
 <robot name="nursing_robot">
   <link name="world"/>

@@ -13,6 +13,8 @@
   * 2R coupled pairs: shoulder 2 x 120 = 240 N.m, elbow 2 x 80 = 160 N.m, wrist 2 x 20 = 40 N.m;
     torso pitch 500 N.m. Acceleration and jerk limits in nursing_robot_small.limits.yaml.
   * zero configuration: torso upright, upper arms hanging, forearms horizontal along +x.
+  * collision: every link with a body has one <collision> element equal to its visual; see
+    README.md "Collision geometry".
 -->
 <robot name="nursing_robot_small">
   <link name="world"/>
