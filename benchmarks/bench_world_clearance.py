@@ -32,7 +32,7 @@ from transfer_planner.case import prepare_case
 from transfer_planner.scenario import load_scenario
 from transfer_planner.timing.csvio import read_trajectory
 from transfer_planner.world.collision import DeclaredContact, ShapePair, robot_collision_model, robot_self_pairs
-from transfer_planner.world.clearance import trajectory_clearances
+from transfer_planner.world.clearance import robot_samples, trajectory_clearances
 from transfer_planner.world.distance import clearances
 from transfer_planner.world.shapes import Box, Capsule, Pose, Shape, pose_from_axis
 
@@ -93,8 +93,7 @@ def main(argv=None) -> int:
     case = prepare_case(scenario)
     robot = case.robot
     traj = read_trajectory(args.trajectory, robot)
-    q = traj.q[:, : robot.n_dof]
-    t = traj.t_s
+    t, q = robot_samples(traj, robot)
     solid, slab = bed_shapes(scenario)
     person = person_shapes_fn(case.human, scenario, traj)
     rc = robot_collision_model(robot)

@@ -23,6 +23,8 @@ from transfer_planner.world.collision import (
     DeclaredContact,
     ShapePair,
     build_scene,
+    coal_geometry,
+    distance_request,
     robot_collision_model,
     robot_self_pairs,
     standard_pairs,
@@ -217,6 +219,29 @@ def test_world_shape_pairs_and_witness_order(robot):
     assert rep.closest is c and rep.below(0.0) == (c,)
 
 
+def test_cylinder_in_a_box_corner_has_the_right_depth(robot):
+    """The robot's waist (vertical cylinder) in the corner of a bed box: depth = radius - distance from
+    the axis to the box's vertical edge. coal's EPA gets this wrong at tolerances <= 1e-8 m
+    (collision.EPA_TOLERANCE_M)."""
+    q = np.zeros(robot.n_dof)
+    waist = next(s for s in robot_collision_model(robot).shapes(q) if s.name == "robot.waist_link")
+    r = waist.geometry.radius_m
+    corner = np.array([0.10, 0.02])  # the box (x, y beyond the corner) has its vertical edge inside the cylinder
+    half = np.array([0.45, 1.0, 0.3])
+    centre = [corner[0] + half[0], corner[1] + half[1], 0.3]
+    bed = Shape("bed.solid", Box(tuple(half)), Pose(translation_m=centre))
+    rep = clearances(q, [], [bed], [("robot.waist_link", "bed.solid")], robot=robot)
+    expected = -(r - np.hypot(*corner))
+    assert rep.closest.distance_m == pytest.approx(expected, abs=1e-6)
+    # the same query straight to coal with the package's request (the configuration that fails at 1e-9)
+    import coal
+
+    res = coal.DistanceResult()
+    d = coal.distance(coal_geometry(waist.geometry), coal.Transform3s(waist.pose.rotation, waist.pose.translation_m),
+                      coal_geometry(bed.geometry), coal.Transform3s(np.eye(3), np.array(centre)), distance_request(), res)
+    assert d == pytest.approx(expected, abs=1e-6)
+
+
 def test_declared_contacts_are_reported_apart(robot):
     q = robot.configuration("carry")
     pad = f"robot.{robot.pads['left'].frame}"
@@ -293,6 +318,10 @@ def test_planted_obstacle_in_the_base_path_is_caught_with_pair_and_time(robot):
     k = report.pairs.index(hits[0].pair)
     first = report.t_s[np.flatnonzero(report.distances_m[:, k] < 0.0)[0]]
     assert first == pytest.approx(t_contact, abs=t[1] - t[0] + 1e-9)
+    assert [(h.name, t_first) for h, t_first in report.first_below(0.0)] == [(hits[0].name, first)]
+    # a 5 cm margin is crossed 5 cm of travel earlier
+    t_margin = dict((h.name, tf) for h, tf in report.first_below(0.05))[hits[0].name]
+    assert t_margin == pytest.approx(t_contact - 0.05 / speed, abs=t[1] - t[0] + 1e-9)
     # the translational depth is the smallest push that separates them: along y the overlap of the
     # two spans, along z the box's full 0.2 m height (the base spans z 0 to its top, above 0.2 m)
     y_c = -1.6 * report.t_s / 4.0

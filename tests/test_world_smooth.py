@@ -23,6 +23,7 @@ from transfer_planner.world.shapes import Box, Capsule, Cylinder, Pose, Sphere
 from transfer_planner.world.smooth import (
     NORM_EPS_M,
     kind_function,
+    pair_distances,
     signed_distance,
     smoothing_error_bound_m,
 )
@@ -207,3 +208,36 @@ def test_smoothing_removes_the_kink_where_two_vertices_tie(functions):
     assert jump(smooth, 1e-7) < 2e-2 * jump(smooth, 1e-5)  # linear in delta (ratio 1e-2): no kink left
     assert float(smooth(np.eye(3), pa, h, turn, pb, h)) <= gap  # conservative at the tie
     assert float(exact(np.eye(3), pa, h, turn, pb, h)) == pytest.approx(gap, abs=2 * NORM_EPS_M)
+
+
+@pytest.mark.parametrize("robot_name", ["nursing_robot", "nursing_robot_small"])
+def test_robot_pair_distances_in_casadi_match_coal(robot_name):
+    """The NLP's distances (package FK in CasADi + smooth primitives) against coal through pinocchio:
+    equal where neither shape is a cylinder, conservative by at most the cylinder's radius otherwise."""
+    from transfer_planner.robot import load_robot
+    from transfer_planner.world.collision import robot_collision_model, robot_self_pairs
+    from transfer_planner.world.distance import clearances
+    from transfer_planner.world.shapes import Shape, pose_from_axis
+
+    robot = load_robot(robot_name)
+    rng = np.random.default_rng(2)
+    rc = robot_collision_model(robot)
+    geometry = dict(zip(rc.names, (s.geometry for s in rc.shapes(np.zeros(robot.n_dof)))))
+    world = [Shape("bed.frame", Box((0.45, 1.0, 0.1)), Pose(translation_m=[0.75, 0.0, 0.5])),
+             Shape("person.thigh", Capsule(0.08, 0.2), pose_from_axis([0.6, -0.3, 0.95], [0.6, 0.1, 0.95])),
+             Shape("person.knee", Sphere(0.06), Pose(translation_m=[0.6, -0.35, 0.95]))]
+    pairs = [(r, w.name) for r in rc.names for w in world] + [(p.a, p.b) for p in robot_self_pairs(robot)]
+    q_sym = ca.SX.sym("q", robot.n_dof)
+    f = ca.Function("d", [q_sym], [pair_distances(robot, q_sym, world, pairs)])
+    for _ in range(4):
+        q = robot.configuration("carry") + rng.uniform(-0.3, 0.3, robot.n_dof)
+        q = np.clip(q, robot.lower, robot.upper)
+        d = np.array(f(q)).ravel()
+        rep = clearances(q, world[1:], world[:1], pairs, robot=robot)
+        ref = np.array([rep[f"{a}<->{b}"].distance_m for a, b in pairs])
+        for k, (a, b) in enumerate(pairs):
+            radii = [g.radius_m for g in (geometry.get(a), geometry.get(b)) if isinstance(g, Cylinder)]
+            if not radii:
+                assert d[k] == pytest.approx(ref[k], abs=VALUE_TOL_M), (a, b)
+            else:
+                assert ref[k] - sum(radii) - VALUE_TOL_M <= d[k] <= ref[k] + VALUE_TOL_M, (a, b)

@@ -91,11 +91,29 @@ class TrajectoryClearances:
         """The checked pair with the smallest minimum clearance."""
         return min(self.checked, key=lambda h: h.min_distance_m, default=None)
 
+    def first_below(self, margin_m: float = 0.0) -> tuple[tuple[PairHistory, float], ...]:
+        """``(pair, t_s)`` of each checked pair that comes closer than ``margin_m`` (m), with the first
+        such (undeclared) sample time, s; earliest first."""
+        out = []
+        for h in self.checked:
+            k = self.pairs.index(h.pair)
+            rows = np.flatnonzero((self.distances_m[:, k] < margin_m) & ~self.declared[:, k])
+            if rows.size:
+                out.append((h, float(self.t_s[rows[0]])))
+        return tuple(sorted(out, key=lambda x: x[1]))
+
     def history(self, name: str, declared: bool = False) -> PairHistory:
         for h in (self.contacts if declared else self.checked):
             if h.name == name or h.pair.matches(ShapePair(*name.split("<->"))):
                 return h
         raise KeyError(name)
+
+
+def robot_samples(trajectory, robot) -> tuple[np.ndarray, np.ndarray]:
+    """``(t_s (n,), robot_q (n, n_dof))`` of a ``TransferTrajectory`` (e.g. ``timing.csvio.read_trajectory``)."""
+    if trajectory.layout.n_robot != robot.n_dof:
+        raise InputError("trajectory.layout.n_robot", trajectory.layout.n_robot, f"expected {robot.n_dof} for {robot.name}")
+    return np.asarray(trajectory.t_s, float), np.asarray(trajectory.q[:, : robot.n_dof], float)
 
 
 def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], Sequence[Shape]] | Sequence,

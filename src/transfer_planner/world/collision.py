@@ -36,7 +36,12 @@ PAIR_SEPARATOR = "<->"
 """Joins the two shape names of a pair (``robot.torso_link<->person.trunk``)."""
 
 DISTANCE_TOLERANCE_M = 1e-9
-"""GJK and EPA tolerance of every coal query, m (coal's default 1e-6 is too coarse to compare against)."""
+"""GJK tolerance of every coal query, m (coal's default 1e-6 is too coarse to compare against)."""
+
+EPA_TOLERANCE_M = 1e-7
+"""EPA (penetration depth) tolerance, m. Not tighter: with 1e-8 or less coal 3.0.3's EPA returns a
+wrong depth for a cylinder in a box's corner (0.28 m instead of 0.038 m; the case is in
+tests/test_world_collision.py); 1e-7 gives it to 4e-8 m."""
 
 SELF_PAIR_MIN_TREE_DISTANCE = 3
 """Robot self pairs skip links fewer than this many joints apart in the tree: the upper arm touches
@@ -178,13 +183,13 @@ def from_se3(se3) -> Pose:
 
 
 def distance_request():
-    """A coal ``DistanceRequest``: signed distance, GJK/EPA tolerance ``DISTANCE_TOLERANCE_M``."""
+    """A coal ``DistanceRequest``: signed distance, ``DISTANCE_TOLERANCE_M`` (GJK), ``EPA_TOLERANCE_M``."""
     import coal
 
     req = coal.DistanceRequest()
     req.enable_signed_distance = True
     req.gjk_tolerance = DISTANCE_TOLERANCE_M
-    req.epa_tolerance = DISTANCE_TOLERANCE_M
+    req.epa_tolerance = EPA_TOLERANCE_M
     return req
 
 

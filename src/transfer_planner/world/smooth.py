@@ -362,3 +362,59 @@ def distance_function(geometry_a: Geometry, geometry_b: Geometry, smoothing_m: f
     pa, pb = ca.SX.sym("p_a", 3), ca.SX.sym("p_b", 3)
     d = signed_distance(geometry_a, (Ra, pa), geometry_b, (Rb, pb), smoothing_m)
     return ca.Function("signed_distance", [Ra, pa, Rb, pb], [d], ["R_a", "p_a", "R_b", "p_b"], ["d_m"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the robot's shapes as functions of q (for the NLP)
+# ---------------------------------------------------------------------------------------------
+
+
+def robot_link_shapes(robot) -> tuple[tuple[str, str, Geometry, Pose], ...]:
+    """``(name, link, geometry, origin)`` of each robot collision shape; ``origin`` places it in its link's frame."""
+    from transfer_planner.world.collision import from_se3, robot_collision_model, shape_geometry
+
+    rc = robot_collision_model(robot)
+    out = []
+    for name, link, obj in zip(rc.names, rc.links, rc.geometry.geometryObjects):
+        frame = rc.model.frames[obj.parentFrame]
+        origin = from_se3(frame.placement.actInv(obj.placement))  # joint-relative -> link-relative
+        out.append((name, link, shape_geometry(obj.geometry), origin))
+    return tuple(out)
+
+
+def robot_shape_poses(robot, q) -> dict:
+    """``name -> (geometry, (R, p))`` of every robot collision shape at ``q`` (n_dof, numbers or CasADi)."""
+    from transfer_planner.robot.kinematics import build_fk_function
+
+    out = {}
+    for name, link, geometry, origin in robot_link_shapes(robot):
+        p_link, R_link = build_fk_function(robot, link)(q)
+        R = ca.mtimes(R_link, ca.DM(origin.rotation))
+        p = p_link + ca.mtimes(R_link, ca.DM(origin.translation_m))
+        out[name] = (geometry, (R, p))
+    return out
+
+
+def pair_distances(robot, q, shapes, pairs, smoothing_m: float = 0.0):
+    """Signed distances of ``pairs`` (CasADi column, m) with the robot at ``q`` (numbers or CasADi).
+
+    ``shapes``: the other shapes, as ``Shape``s or ``(name, geometry, (R, p))`` with CasADi poses
+    (e.g. the person's links from the NLP's posture variables). Cylinders count as capsules.
+    """
+    from transfer_planner.world.collision import as_pairs
+    from transfer_planner.world.shapes import Shape
+
+    placed = robot_shape_poses(robot, q)
+    for s in shapes:
+        name, geometry, pose = (s.name, s.geometry, s.pose) if isinstance(s, Shape) else s
+        if name in placed:
+            raise InputError("shapes.name", name, "shape names must be unique (robot shapes are robot.<link>)")
+        placed[name] = (geometry, pose)
+    rows = []
+    for p in as_pairs(pairs):
+        for n in (p.a, p.b):
+            if n not in placed:
+                raise InputError(f"pairs.{p.name}", n, "no such shape (robot or given)")
+        (ga, pa), (gb, pb) = placed[p.a], placed[p.b]
+        rows.append(signed_distance(ga, pa, gb, pb, smoothing_m))
+    return ca.vertcat(*rows) if rows else ca.DM.zeros(0, 1)
