@@ -390,3 +390,18 @@ def test_person_shapes_move_per_sample(robot):
         scene.update(q[0], [Shape("person.ball", Sphere(0.2))])
     with pytest.raises(InputError, match="once each"):
         scene.update(q[0], [])
+
+
+def test_bad_trajectory_input_is_a_one_line_error(robot):
+    t, q = _drive(robot, n=5)
+    box = Shape("obstacle.box", Box((0.1, 0.1, 0.1)))
+    pairs = [("robot.base_link", "obstacle.box")]
+    for args, match in [((t[::-1], q), "increase"), ((t, q[:3]), "one row per sample"),
+                        ((t, q[:, :3]), "robot_q")]:
+        with pytest.raises(InputError, match=match) as exc:
+            trajectory_clearances(robot, *args, [], [box], pairs)
+        assert "\n" not in str(exc.value)
+    with pytest.raises(InputError, match="one shape list per sample"):
+        trajectory_clearances(robot, t, q, [[box]], [], pairs)
+    with pytest.raises(InputError, match="from_s <= to_s"):
+        DeclaredContact(ShapePair(*pairs[0]), from_s=2.0, to_s=1.0)

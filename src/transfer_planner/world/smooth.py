@@ -12,11 +12,13 @@ norms, ≤ 1e-10 m):
   cores' distance minus both radii, inside and out. The distance is C¹ (and its CasADi gradient is
   exact: the envelope theorem) wherever the closest pair of points is unique; it is not
   differentiable where two segments are parallel with overlapping projections, or where the cores
-  touch (depth = sum of the radii). Second derivatives jump where a clamp becomes active.
+  touch (depth = sum of the radii). Second derivatives jump where a clamp becomes active. Within
+  sin 1e-6 of parallel the first step is damped (``_PARALLEL_EPS``): the value errs there by at
+  most 1e-6 × the segment length.
 * **sphere–box**: the box's exact signed distance field at the sphere's centre, minus the radius:
   C¹ outside (the distance to a convex set), ``max`` of the three face distances inside (not
   differentiable on the box's medial planes).
-* **capsule–box** (and sphere–box via the same core): inside, the largest separation over the 6
+* **capsule–box**: inside, the largest separation over the 6
   axes that are the face normals of the Minkowski difference of a segment and a box (3 box faces,
   3 segment × box edge), exact because the signed distance inside a convex polytope is its largest
   face-plane distance; outside, the smallest of the endpoints' box distances and the 12
@@ -29,8 +31,10 @@ norms, ≤ 1e-10 m):
   and outside the smallest of the 16 vertex–box distances and the 144 edge–edge distances.
 * **cylinders are treated as capsules of the same radius and axis length** (conservative: the capsule
   contains the cylinder, so the distance never exceeds coal's cylinder distance, and it is lower by
-  at most the radius, near the flat ends). On the robot every cylinder end sits in a joint sphere at
-  least as large (shoulder, elbow, wrist), so the robot's envelope does not grow.
+  at most the radius, near the flat ends). On the robots the upper arms' caps lie inside the
+  shoulder and elbow spheres (radius ≥ the arm's), but the envelope grows at the waist (a cap of
+  its radius above and below, into torso and base), at the forearm's wrist end (its radius past the
+  wrist, beyond the smaller wrist sphere) and at both pad ends (the pad's radius).
 
 **Smoothing.** ``smoothing_m = k > 0`` replaces each ``min``/``max`` over candidate features (outside)
 and separating axes (inside) by the smooth ``(a + b ∓ sqrt((a - b)² + k²)) / 2``, shifted down by
