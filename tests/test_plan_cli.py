@@ -98,9 +98,9 @@ def test_feasible_plan_files(small_run):
 
 
 def test_warm_start_from_plan_file(small_run, tmp_path):
-    """Mass +2 %: warm-started from the first plan.json, fewer IPOPT iterations than its cold run."""
-    rc0, _, out0, doc0 = small_run
-    changed = _write(tmp_path / "heavier.yaml", SMALL | {"patient": {"mass_kg": 71.4}})
+    """The same scenario warm-started from its plan.json: fewer IPOPT iterations than its cold run (from
+    another scenario's the cold starts run too: test_warm_start.py)."""
+    rc0, changed, out0, doc0 = small_run
     out = tmp_path / "warm"
     rc = main(["plan", str(changed), "--out", str(out), "--warm-start", str(out0 / "plan.json"), "--no-baselines", "--no-figures",
                "--no-trajectory"])

@@ -105,7 +105,10 @@ def test_every_feasible_scenario_builds_and_verifies(transfers, name):
     sc, problem, _, human, result = entry
     assert result.success, result.message
     report = verify_transfer(result.trajectory, problem.placement.robot, human, chair=Chair.from_scenario(sc),
-                             clearance_m=problem.bed_clearance_m)
+                             clearance_m=problem.bed_clearance_m, bed_height_m=problem.bed_height_m,
+                             contact_bounds_m=problem.contact_bounds_m)
+    for check in ("placement/seat_depth", "placement/seat_hip", "placement/bed_depth", "contact/back/bounds"):
+        assert check in report.checks, check  # set down onto the seat, not into it; inserted onto the bed, not into it
     if name in SEAT_UNREACHABLE:  # every limit holds but the set-down ends too far above the seat
         assert report.violated == ("placement/seat_gap",), report.message
     else:

@@ -465,10 +465,9 @@ class Scenario(_Strict):
 
     def sha256(self) -> str:
         """Hash of the resolved scenario (canonical JSON, sorted keys): identifies it in result files."""
-        import hashlib
-        import json
+        from transfer_planner.provenance import json_sha256
 
-        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+        return json_sha256(self.to_dict())
 
     def check(self) -> "Scenario":
         """The rules that couple fields (ranges of single fields are in the schema). Returns ``self``."""

@@ -3,7 +3,8 @@
 Everything is checked before the solve: the scenario (strict schema, person-dependent checks, the
 planner's problem: patient mode, closure, carry ranges against the surrogate's domain), ``--out``
 (by creating and removing a file there), ``--warm-start`` (a readable plan.json of this
-problem's shape: knots, robot, robust rows), the flag values. Then the plan is solved, re-checked
+problem's shape: knots, robot, robust rows; one planned for another scenario is named in one
+warning and the cold starts run as well, ``planning.warm``), the flag values. Then the plan is solved, re-checked
 with the reference closure (the passive hip for a passive patient), compared with its baselines,
 and ``DIR`` gets, only when everything has been computed (staged folder, one rename):
 
@@ -50,7 +51,8 @@ def register(subparsers) -> None:
     p.add_argument("scenario", help="YAML scenario file (scenarios/README.md)")
     p.add_argument("--out", required=True, help="folder for plan.json, resolved_scenario.yaml, trajectory.csv and the figures "
                                                      "(created on success)")
-    p.add_argument("--warm-start", metavar="PLAN_JSON", help="start IPOPT from a previous plan.json of the same shape (knots, robot)")
+    p.add_argument("--warm-start", metavar="PLAN_JSON", help="start IPOPT from a previous plan.json of the same shape (knots, robot); "
+                                                              "one of another scenario: a warning, and the cold starts run too")
     p.add_argument("--robust", action="store_true", help="one plan for every model variant (mass +-10 %%, mu_low, other patient "
                                                          "mode, pressure band); same as plan.robust: true")
     p.add_argument("--knots", type=_int_arg, metavar="N", help="posture knots from the lifted start to the carry posture, 3-200 "
@@ -79,37 +81,6 @@ def _int_arg(text: str) -> int:
 def _check_range(field: str, value: int | None, low: int, high: int) -> None:
     if value is not None and not low <= value <= high:
         raise InputError(field, value, f"must be an integer in [{low}, {high}]")
-
-
-def read_warm_start(path: str) -> dict[str, Any]:
-    """The warm-start data of a plan.json (``x``, ``lam_g``, ``lam_x``, ``n_knots``, ``with_robot``)."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("--warm-start", path, "file not found (a plan.json written by transfer-planner plan)")
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError("--warm-start", path, f"not a readable JSON plan file ({exc.__class__.__name__})") from None
-    data = doc.get("warm_start") if isinstance(doc, dict) else None
-    if not isinstance(data, dict):
-        raise InputError("--warm-start", path, "no warm_start section: give a plan.json written by transfer-planner plan")
-    for key in ("x", "lam_g", "lam_x"):
-        v = data.get(key)
-        if not (isinstance(v, list) and v and all(isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e)
-                                                  for e in v)):
-            raise InputError("--warm-start", path, f"warm_start.{key} must be a non-empty list of finite numbers")
-    return data
-
-
-def _check_warm_shape(path: str, data: dict, nlp) -> None:
-    problem = nlp.problem
-    want = {"n_knots": problem.n_knots, "with_robot": problem.with_robot}
-    for key, value in want.items():
-        if key in data and data[key] != value:
-            raise InputError("--warm-start", path, f"plan of another shape: {key} {data[key]} (this problem: {value})")
-    if len(data["x"]) != nlp.layout.n_x or len(data["lam_x"]) != nlp.layout.n_x or len(data["lam_g"]) != len(nlp.lbg):
-        raise InputError("--warm-start", path, f"plan of another shape: {len(data['x'])} variables / {len(data['lam_g'])} rows "
-                                               f"(this problem: {nlp.layout.n_x} / {len(nlp.lbg)}; robust or robot differ)")
 
 
 def _summary(run, sc_path: str, out_path: Path, files: list[str]) -> str:
@@ -164,6 +135,7 @@ def _summary(run, sc_path: str, out_path: Path, files: list[str]) -> str:
 def run(args: argparse.Namespace) -> int:
     from transfer_planner.case import prepare_case
     from transfer_planner.io import OutputDir, write_json_atomic, write_text_atomic
+    from transfer_planner.planning.warm import check_shape as check_warm_shape, read_warm_start
     from transfer_planner.scenario import Scenario
 
     _check_range("--knots", args.knots, 3, 200)
@@ -173,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = Scenario.from_yaml(args.scenario)
     out = OutputDir.check(args.out)  # a real write, before any expensive work
     warm = read_warm_start(args.warm_start) if args.warm_start is not None else None
+    warm_other = warm.differences(scenario) if warm is not None else ()
     if not args.no_figures:
         try:
             import matplotlib  # noqa: F401
@@ -188,9 +161,9 @@ def run(args: argparse.Namespace) -> int:
     if args.starts is not None:
         settings = dataclasses.replace(settings, n_starts=args.starts)
     if warm is not None:  # the shape check needs the rows: build once here (cheap next to the solve)
-        _check_warm_shape(args.warm_start, warm, build_nlp(problem, smoothness_weight=settings.smoothness_weight))
-    run_ = run_plan(problem, settings, warm_start=warm, baselines=not args.no_baselines,
-                    heatmap_cells=0 if args.no_figures else 41)
+        check_warm_shape(warm, build_nlp(problem, smoothness_weight=settings.smoothness_weight))
+    run_ = run_plan(problem, settings, warm_start=warm.data() if warm is not None else None, baselines=not args.no_baselines,
+                    heatmap_cells=0 if args.no_figures else 41, warm_start_other="; ".join(warm_other) or None)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
     transfer = _build_trajectory(args, scenario, problem, run_)
@@ -201,7 +174,8 @@ def run(args: argparse.Namespace) -> int:
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
-                           figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start)
+                           figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start,
+                           warm_start_other=warm_other)
     payload["trajectory"] = transfer.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:
@@ -209,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
             from transfer_planner.timing.csvio import write_trajectory
 
             if transfer.written:
-                write_trajectory(stage / TRAJECTORY_FILE, transfer.trajectory, problem.placement.robot)
+                write_trajectory(stage / TRAJECTORY_FILE, transfer.trajectory, problem.placement.robot, scenario)
             if not args.no_figures:
                 rejected = not transfer.written
                 tplots.joints_figure(stage / "trajectory_joints.png", transfer.trajectory, problem.placement.robot, rejected=rejected)
@@ -297,7 +271,8 @@ def _build_trajectory(args, scenario, problem, run_) -> _TransferOutcome:
         return _TransferOutcome(False, False, payload, tuple(lines), timings_s=timings)
     t0 = time.perf_counter()
     report = verify_transfer(result.trajectory, problem.placement.robot, human, chair=Chair.from_scenario(scenario),
-                             clearance_m=problem.bed_clearance_m)  # + placement/seat_gap
+                             clearance_m=problem.bed_clearance_m, bed_height_m=problem.bed_height_m,
+                             contact_bounds_m=problem.contact_bounds_m)  # + placement/*, contact/*/bounds
     timings["trajectory_verify"] = time.perf_counter() - t0
     payload["verification"] = report_dict(report)
     tr = result.trajectory

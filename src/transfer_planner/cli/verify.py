@@ -1,15 +1,29 @@
 """``transfer-planner verify TRAJECTORY.csv --scenario S.yaml``: re-check a trajectory file.
 
-Works on any file in the ``trajectory.csv`` format (``timing.csvio``), not only the planner's own:
-the scenario gives the robot (its joints must match the file's columns) and the patient, the
-limits and the contacts come from the file. Every robot limit (position, velocity, acceleration,
+Works on any file in the ``trajectory.csv`` format (``timing.csvio``), not only the planner's own.
+The file's metadata lines say what it was planned for; they must match the scenario given: the
+patient (sex, height, mass, age group, segment table, mode), the bed (surface height, hip place),
+the chair (seat height, hip place) and the robot (URDF name and hash, head side). A file for
+another set-up is refused (exit 2, one line naming the field, the file's value and the scenario's),
+as is a file without metadata. The scenario hash may differ (other limits, solver settings): the
+output says so, and the trajectory is checked against the given scenario's limits. The rate in the
+metadata must agree with the sample times (the scenario's own ``trajectory.rate_Hz`` is not
+compared: ``plan --rate-hz`` overrides it).
+
+The scenario gives the robot (its joints must match the file's columns) and the patient, the
+limits; the contacts come from the file. Every robot limit (position, velocity, acceleration,
 jerk, and the torque checks ``timing.verify`` runs) is checked on every sample; the human side
 (contact normal force, pressure, friction with the reference closure — the reference recruitment
-model, the passive hip for a passive patient — and the head acceleration) on the carried samples.
+model, the passive hip for a passive patient — and the head acceleration) on the carried samples;
+the set-down in both directions: ``placement/seat_gap`` (ended short of the seat) and
+``placement/seat_depth`` (the forearm pads below the seat surface), and ``placement/bed_depth``
+(the pads below the bed surface during the insertion and the lift-off), ``placement/seat_hip``
+(the hip set down elsewhere than on the chair's hip place), and the file's contacts within the
+scenario's contact bounds (``contact/<region>/bounds``: e.g. a back contact beyond a shorter upper body).
 
 Exit codes: 0 every limit holds; 3 a limit is violated (the worst ones are named with the joint
-or contact and the time); 2 bad input (one line: the file, the line, the column); 1 an
-operating-system failure.
+or contact and the time); 2 bad input (one line: the file, the line, the column or metadata field);
+1 an operating-system failure.
 """
 
 from __future__ import annotations
@@ -49,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from transfer_planner.errors import InputError
     from transfer_planner.planning import problem_from_case
     from transfer_planner.scenario import Scenario
-    from transfer_planner.timing.csvio import read_trajectory
+    from transfer_planner.timing.csvio import parse_metadata, parse_trajectory, read_text
     from transfer_planner.timing.limits import verification_limits
     from transfer_planner.timing.transfer import Chair, verify_transfer
 
@@ -57,15 +71,27 @@ def run(args: argparse.Namespace) -> int:
     if scenario.robot is None:
         raise InputError("--scenario robot", None, "a scenario with a robot section (the trajectory moves its joints)")
     case = prepare_case(scenario)
-    trajectory = read_trajectory(args.trajectory, case.robot)
+    text = read_text(args.trajectory)
+    meta = parse_metadata(text, source=args.trajectory)
+    check_metadata(meta, scenario, case.robot, args.trajectory, args.scenario)
+    trajectory = parse_trajectory(text, case.robot, source=args.trajectory)
+    same = meta.scenario_sha256 == scenario.sha256()
     problem = problem_from_case(case)
     human = verification_limits(problem, trajectory.d_back_m, trajectory.d_thigh_m, scenario.limits.head_acceleration_m_s2)
-    report = verify_transfer(trajectory, case.robot, human, chair=Chair.from_scenario(scenario), clearance_m=problem.bed_clearance_m)
+    report = verify_transfer(trajectory, case.robot, human, chair=Chair.from_scenario(scenario), clearance_m=problem.bed_clearance_m,
+                             bed_height_m=problem.bed_height_m, contact_bounds_m=problem.contact_bounds_m)
     if args.json:
-        print(json.dumps(report_dict(report), indent=2))
+        doc = report_dict(report) | {"scenario": {"source": str(args.scenario), "sha256": scenario.sha256(),
+                                                  "file_scenario_sha256": meta.scenario_sha256, "same_scenario": same}}
+        print(json.dumps(doc, indent=2, allow_nan=False))
     else:
         verdict = "every limit holds" if report.success else "VIOLATED"
         print(f"status    {verdict}: {report.message}")
+        if same:
+            print(f"scenario  {args.scenario}: the one the file was planned for (sha256 {meta.scenario_sha256[:12]}...)")
+        else:
+            print(f"scenario  {args.scenario}: sha256 {scenario.sha256()[:12]}..., the file's {meta.scenario_sha256[:12]}...: "
+                  "same patient, bed, chair and robot, other settings; checked against this scenario's limits")
         print(f"file      {args.trajectory}: {trajectory.n} samples at {trajectory.rate_Hz:.6g} Hz, {trajectory.duration_s:.3f} s, "
               f"{len(trajectory.segments)} segments; contacts back {trajectory.d_back_m:.3f} m, thigh {trajectory.d_thigh_m:.3f} m")
         print(f"checked   {len(report.checks)} limits (robot on every sample, human side on the carried samples, "
@@ -73,3 +99,16 @@ def run(args: argparse.Namespace) -> int:
         for line in describe_violations(report):
             print(line)
     return 0 if report.success else EXIT_VIOLATED
+
+
+def check_metadata(meta, scenario, robot, source: str, scenario_source: str) -> None:
+    """Refuse (``InputError``, one line) a trajectory whose metadata names another patient, bed, chair or
+    robot than ``scenario``'s: the first differing field with the file's and the scenario's value, the others named."""
+    from transfer_planner.errors import InputError
+
+    found = meta.differences(scenario, robot)
+    if found:
+        name, was, now = found[0]
+        more = f" (also differs: {', '.join(f[0] for f in found[1:])})" if len(found) > 1 else ""
+        raise InputError(f"{source} metadata {name}", was, f"the scenario {scenario_source} has {now!r}: "
+                         f"the trajectory was planned for another scenario{more}")

@@ -83,14 +83,15 @@ class PlanRun:
 
 
 def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, baselines: bool = True,
-             heatmap_cells: int = 41, reference: bool = True) -> PlanRun:
-    """Plan ``problem`` and compute what ``plan.json`` reports (see the module docstring)."""
+             heatmap_cells: int = 41, reference: bool = True, warm_start_other: str | None = None) -> PlanRun:
+    """Plan ``problem`` and compute what ``plan.json`` reports (see the module docstring; ``warm_start_other``:
+    ``solve``'s, what differs when the warm start is from another scenario)."""
     timings = {}
     t = time.perf_counter()
     nlp = build_nlp(problem, smoothness_weight=settings.smoothness_weight)
     timings["build"] = time.perf_counter() - t
     t = time.perf_counter()
-    result = solve(problem, settings, warm_start=warm_start, nlp=nlp)
+    result = solve(problem, settings, warm_start=warm_start, nlp=nlp, warm_start_other=warm_start_other)
     timings["solve"] = time.perf_counter() - t
     violated = violations(result, nlp, settings.tol)
     t = time.perf_counter()

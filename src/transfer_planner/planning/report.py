@@ -10,7 +10,9 @@ utilization (``robot.loads.joint_loads``: gravity + the contact wrenches).
 when the solve converged with every constraint within tolerance; otherwise ``infeasible`` with the
 violated groups — the least-violating plan, never safe), contacts, knots, the table above, every
 constraint group's value and margin, the binding groups, the reference re-check, the baselines,
-the grid check of the heatmap and the solver statistics, plus the warm-start data.
+the grid check of the heatmap and the solver statistics (with ``--warm-start``: ``solver.warm_start``,
+whether it was this scenario's, what differs, which run was kept and why), plus the warm-start data
+(``planning.warm.warm_start_section``: the solution, its shape, the scenario hash, patient and set-up).
 """
 
 from __future__ import annotations
@@ -108,9 +110,12 @@ def _robot_utilization(nlp: PlanNLP, result: PlanResult, q, loads) -> dict[str, 
 
 
 def plan_payload(*, scenario, scenario_source: str, nlp: PlanNLP, result: PlanResult, settings, table: dict, feasible: bool, violated: dict,
-                 baselines: dict, reference, heatmap, figures: list[str], timings: dict, warm_start_file: str | None) -> dict:
-    """The ``plan.json`` document (JSON-ready; see the module docstring)."""
+                 baselines: dict, reference, heatmap, figures: list[str], timings: dict, warm_start_file: str | None,
+                 warm_start_other: tuple[str, ...] = ()) -> dict:
+    """The ``plan.json`` document (JSON-ready; see the module docstring). ``warm_start_other``: what
+    differs between the warm start's scenario and this one (``planning.warm.WarmStart.differences``)."""
     from transfer_planner import __version__
+    from transfer_planner.planning.warm import warm_start_section
 
     problem, o = nlp.problem, result.optimum
     knots = {"posture_deg": {n: np.degrees(o.posture_rad[:, i]) for i, n in enumerate(POSTURE)},
@@ -154,6 +159,9 @@ def plan_payload(*, scenario, scenario_source: str, nlp: PlanNLP, result: PlanRe
             "margins": result.variant_margins()},
         "solver": {"iterations": result.iterations, "solve_time_s": result.solve_time_s, "warm": result.warm,
                    "warm_start_file": warm_start_file,
+                   "warm_start": None if warm_start_file is None else {
+                       "same_scenario": not warm_start_other, "differences": list(warm_start_other),
+                       "used": "warm" if result.warm else "cold", "choice": result.start_choice},
                    "settings": {"tol": settings.tol, "max_iter": settings.max_iter, "n_starts": settings.n_starts,
                                 "hessian": settings.hessian, "smoothness_weight": settings.smoothness_weight},
                    "starts": [{"label": s.label, "status": s.status.name, "ipopt_status": s.ipopt_status, "objective": s.objective,
@@ -162,6 +170,6 @@ def plan_payload(*, scenario, scenario_source: str, nlp: PlanNLP, result: PlanRe
                    "n_variables": nlp.layout.n_x, "n_constraints": int(len(nlp.lbg)), "timings_s": timings},
         "warnings": list(result.warnings),
         "figures": figures,
-        "warm_start": {**result.warm_start_data(), "n_knots": problem.n_knots, "with_robot": problem.with_robot},
+        "warm_start": warm_start_section(result, problem, scenario),
     }
     return jsonable(doc)

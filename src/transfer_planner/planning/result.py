@@ -235,6 +235,9 @@ class PlanResult:
     warnings : tuple of str
     model_peaks_Pa : Mapping[str, tuple of float]
         Per model (``nominal`` and each robust variant): peak back and thigh pressure, Pa.
+    start_choice : str
+        With a warm start: which run was kept and why (``"warm plan (...)"`` / ``"cold plan (...)"``,
+        ``solve``); empty without one.
     """
 
     success: bool
@@ -255,6 +258,7 @@ class PlanResult:
     lam_x: np.ndarray
     warnings: tuple[str, ...] = ()
     model_peaks_Pa: Mapping[str, tuple] = field(default_factory=lambda: MappingProxyType({}))
+    start_choice: str = ""
 
     def variant_margins(self) -> dict[str, dict[str, float]]:
         """Margin of every group per model: ``{model: {group: margin}}`` (``nominal`` for unsuffixed
@@ -279,6 +283,7 @@ class PlanResult:
             "peak_thigh_pressure_kPa": self.peak_thigh_pressure_Pa * 1e-3, "optimum": self.optimum.to_dict(),
             "constraints": {k: v.to_dict() for k, v in self.constraints.items()}, "binding": list(self.binding),
             "iterations": self.iterations, "solve_time_s": self.solve_time_s, "warm": self.warm,
+            "start_choice": self.start_choice,
             "starts": [{"label": s.label, "status": s.status.name, "ipopt_status": s.ipopt_status, "objective": s.objective,
                         "max_violation": s.max_violation, "iterations": s.iterations, "solve_time_s": s.solve_time_s}
                        for s in self.starts],

@@ -6,7 +6,11 @@ previous run's robot joints) and returns the best run as a frozen ``PlanResult``
 run with the lowest objective, or — when none converged — the least-violating point, marked as
 such (``success=False``). ``solve(..., warm_start=previous)`` starts IPOPT from a previous result's
 primal and dual solution (``warm_start_init_point``, small ``mu_init``) and falls back to the cold
-multi-start if that run does not converge. Nothing raises on non-convergence.
+multi-start if that run does not converge. A warm start from another scenario
+(``warm_start_other``: what differs, ``planning.warm``) runs the cold multi-start as well and keeps
+the warm run only when its objective is lower than the best cold one's by more than
+``WARM_TIE_REL`` (one warning says so); ``PlanResult.start_choice`` records which run was kept and
+why. Nothing raises on non-convergence.
 
 IPOPT instances are cached per built NLP and option set (``nlpsol`` construction builds the
 derivative functions), so repeated solves of one ``PlanNLP`` pay it once.
@@ -14,6 +18,7 @@ derivative functions), so repeated solves of one ``PlanNLP`` pay it once.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 import weakref
@@ -39,6 +44,13 @@ from transfer_planner.planning.settings import PlanSettings
 logger = logging.getLogger(__name__)
 
 _SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+WARM_TIE_REL = 1e-4
+"""A warm start from another scenario is kept only when its objective is lower than the best cold
+start's by more than this fraction of it; otherwise the cold plan, which does not depend on the other
+file. The objective is flat along the carry posture (only the 1e-3 smoothness term pins it), so
+converged runs from different starts differ by 1e-6 to 5e-6 relative with carry knees up to 20 deg
+apart (five shipped scenarios warm-started from ``forces_default``'s plan.json); 1e-4 is 20x that."""
 
 
 def ipopt_solver(nlp: PlanNLP, settings: PlanSettings, *, warm: bool = False) -> ca.Function:
@@ -82,7 +94,7 @@ def _converged(summary: StartSummary, tol: float) -> bool:
 
 
 def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_start=None,
-          nlp: PlanNLP | None = None) -> PlanResult:
+          nlp: PlanNLP | None = None, warm_start_other: str | None = None) -> PlanResult:
     """Plan the lift of ``problem`` (see the module docstring).
 
     Parameters
@@ -93,6 +105,9 @@ def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_st
         A previous plan of a problem of the same shape (knots, robot) to start from, or its
         ``warm_start_data()`` (``x``, ``lam_g``, ``lam_x``, e.g. read back from a plan file). One of
         another shape is ignored (cold start), with a warning in the result.
+    warm_start_other : str, optional
+        Set when ``warm_start`` was planned for another scenario: what differs (one phrase). The cold
+        multi-start runs as well; the warm run is kept only if better (``WARM_TIE_REL``).
     nlp : PlanNLP, optional
         The built NLP of ``problem`` (reuse it for repeated solves; default: built here).
 
@@ -129,7 +144,7 @@ def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_st
             runs.append((*_run(nlp, settings, x_w, "warm", warm=True, lam_g0=lg_w, lam_x0=lx_w), True))
         else:
             notes.append("warm start ignored: it does not fit this problem (knots, robot or constraint rows differ)")
-    if not runs or not _converged(runs[-1][0], settings.tol):
+    if not runs or not _converged(runs[-1][0], settings.tol) or warm_start_other is not None:
         seeds = None
         for i, variant in enumerate(start_variants(settings.n_starts)):
             x0 = initial_guess(nlp, variant, ik_seeds=seeds)
@@ -138,12 +153,42 @@ def solve(problem: PlanProblem, settings: PlanSettings | None = None, *, warm_st
                 x_run = runs[-1][1]
                 seeds = unpack_optimum(nlp, x_run if np.all(np.isfinite(x_run)) else x0).q_robot
     ok = [r for r in runs if _converged(r[0], settings.tol)]
-    if ok:
-        summary, x, lam_g, lam_x, warm = min(ok, key=lambda r: r[0].objective)
+    choice = ""
+    if warm_start is not None:
+        chosen, choice = _choose(runs, ok, settings.tol, other=warm_start_other is not None)
+        if warm_start_other is not None:
+            notes.append(f"warm start from another scenario ({warm_start_other}): solved cold as well; kept the {choice}")
+    elif ok:
+        chosen = min(ok, key=lambda r: r[0].objective)
     else:
-        summary, x, lam_g, lam_x, warm = min(runs, key=lambda r: (r[0].max_violation, r[0].objective))
-    return make_result(nlp, settings, summary, x, lam_g, lam_x, success=bool(ok), warm=warm,
-                       starts=tuple(r[0] for r in runs), notes=notes, t_start=t_start)
+        chosen = min(runs, key=lambda r: (r[0].max_violation, r[0].objective))
+    summary, x, lam_g, lam_x, warm = chosen
+    result = make_result(nlp, settings, summary, x, lam_g, lam_x, success=bool(ok), warm=warm,
+                         starts=tuple(r[0] for r in runs), notes=notes, t_start=t_start)
+    return dataclasses.replace(result, start_choice=choice) if choice else result
+
+
+def _choose(runs: list, ok: list, tol: float, *, other: bool):
+    """The run kept after a warm start and why: ``(run, "warm plan (...)" or "cold plan (...)")``."""
+    warm_ok = [r for r in ok if r[-1]]
+    cold_ok = [r for r in ok if not r[-1]]
+    if not ok:
+        best = min(runs, key=lambda r: (r[0].max_violation, r[0].objective))
+        return best, f"{'warm' if best[-1] else 'cold'} plan (no run converged: the least-violating one)"
+    if not warm_ok:
+        warm_runs = [r for r in runs if r[-1]]
+        why = (f"the warm start did not converge: {warm_runs[0][0].ipopt_status}" if warm_runs
+               else "the warm start does not fit this problem")
+        return min(cold_ok, key=lambda r: r[0].objective), f"cold plan ({why})"
+    w = warm_ok[0]
+    if not cold_ok:
+        return w, ("warm plan (no cold start converged)" if other else "warm plan (the warm start converged)")
+    c = min(cold_ok, key=lambda r: r[0].objective)
+    f_w, f_c = w[0].objective, c[0].objective
+    if f_w < f_c - WARM_TIE_REL * abs(f_c):
+        return w, f"warm plan (objective {f_w:.8g}, below the best cold one {f_c:.8g} by more than {WARM_TIE_REL:g} of it)"
+    return c, (f"cold plan (warm objective {f_w:.8g} not below the best cold one {f_c:.8g} by more than {WARM_TIE_REL:g} "
+               "of it: a tie keeps the plan independent of the other file)")
 
 
 def make_result(nlp: PlanNLP, settings: PlanSettings, summary: StartSummary, x, lam_g, lam_x, *, success: bool,

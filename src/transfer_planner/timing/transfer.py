@@ -31,7 +31,10 @@ Carried segments are verified with the full limits (``verify_transfer``: robot l
 sample, the human side on the carried samples with the given ``HumanLimits`` — the reference
 closure in ``plan``) and slowed until they pass. With the chair given, ``verify_transfer`` also
 checks ``placement/seat_gap``: the set-down must end with the forearms' lowest point within
-``SEAT_GAP_TOLERANCE_M`` of ``seat + clearance`` (``plan`` rejects a transfer that stops short). The base travel's direction is checked against
+``SEAT_GAP_TOLERANCE_M`` of ``seat + clearance`` (``plan`` rejects a transfer that stops short) and
+``placement/seat_depth``: the forearms never below the seat surface (one set down into the seat);
+``placement/seat_hip``: the hip set down on the chair's hip place;
+with the bed's height, ``placement/bed_depth``: nor below the bed surface while inserted and lifting. The base travel's direction is checked against
 the patient plane: the in-plane part is modelled (sagittal mechanics with the base acceleration as
 D'Alembert load), a part perpendicular to it (world ``x``) is not (no out-of-plane loads in the
 model): its length is reported in ``TransferResult.geometry`` and as a warning.
@@ -77,7 +80,16 @@ from transfer_planner.timing.phases import (
 )
 from transfer_planner.timing.segments import JerkLimits, SegmentPlanner, SegmentStatus
 from transfer_planner.timing.trajectory import SampledTrajectory
-from transfer_planner.timing.verify import LimitCheck, VerificationReport, VerifyStatus, verify_samples
+from transfer_planner.timing.verify import (
+    LimitCheck,
+    VerificationReport,
+    VerifyStatus,
+    bed_depth_check,
+    contact_bounds_checks,
+    seat_depth_check,
+    seat_place_check,
+    verify_samples,
+)
 
 PHASES = ("initial_preparation", "arm_contact", "stabilizing_hold", "posture_adjustment", "steady_movement",
           "precise_placement")
@@ -432,18 +444,33 @@ def seat_gap_check(trajectory: TransferTrajectory, robot, chair: "Chair", cleara
 
 def verify_transfer(trajectory: TransferTrajectory, robot, human: HumanLimits | None, *, rel_tol: float = 1e-6,
                     chair: "Chair | None" = None, clearance_m: float = 0.0,
-                    seat_gap_tolerance_m: float = SEAT_GAP_TOLERANCE_M) -> VerificationReport:
+                    seat_gap_tolerance_m: float = SEAT_GAP_TOLERANCE_M, bed_height_m: float | None = None,
+                    contact_bounds_m: Mapping | None = None) -> VerificationReport:
     """Every robot limit on every sample; the human side (with ``human``) on the carried samples;
     with ``chair``, also ``placement/seat_gap`` (``seat_gap_check``: the set-down must end within
-    ``seat_gap_tolerance_m`` of ``seat + clearance_m``).
+    ``seat_gap_tolerance_m`` of ``seat + clearance_m``) and ``placement/seat_depth``
+    (``verify.seat_depth_check``: the pads never below the seat surface during set-down and retreat) and,
+    with ``human.placement``, ``placement/seat_hip`` (``verify.seat_place_check``: the hip set down on
+    the chair's hip place);
+    with ``bed_height_m``, ``placement/bed_depth`` (``verify.bed_depth_check``: nor below the bed's
+    during insertion and lift-off); with ``contact_bounds_m``, ``contact/<region>/bounds``
+    (``verify.contact_bounds_checks``: the file's contacts within the scenario's bounds).
 
     The samples are the control-rate ones (what the robot executes; ruckig's accelerations are
     piecewise linear, so the jerk from consecutive accelerations is exact on each interval).
     """
     dt = 1.0 / trajectory.rate_Hz
     reports = [verify_samples(trajectory.samples(), robot, trajectory.layout, None, rel_tol=rel_tol, dt=dt)]
-    if chair is not None:
-        c = seat_gap_check(trajectory, robot, chair, clearance_m, tolerance_m=seat_gap_tolerance_m, rel_tol=rel_tol)
+    placement = [] if chair is None else [
+        seat_gap_check(trajectory, robot, chair, clearance_m, tolerance_m=seat_gap_tolerance_m, rel_tol=rel_tol),
+        seat_depth_check(trajectory, robot, chair.seat_height_m, rel_tol=rel_tol)]
+    if chair is not None and human is not None and human.placement is not None:
+        placement.append(seat_place_check(trajectory, human.placement, chair.hip_xy_m, rel_tol=rel_tol))
+    if bed_height_m is not None:
+        placement.append(bed_depth_check(trajectory, robot, bed_height_m, rel_tol=rel_tol))
+    if contact_bounds_m is not None:
+        placement += contact_bounds_checks(trajectory, contact_bounds_m, rel_tol=rel_tol)
+    for c in placement:
         if c is not None:
             reports.append(VerificationReport(success=c.ok, status=VerifyStatus.OK if c.ok else VerifyStatus.VIOLATED,
                                               message=c.describe(), checks=MappingProxyType({c.name: c}),

@@ -20,6 +20,13 @@ exact for the piecewise-linear accelerations of jerk-limited profiles) and re-ch
 * ``head``: ``patient/head_acceleration``, the norm of the head-neck COM's kinematic acceleration
   (``HumanLimits.head_acceleration``, gravity excluded) against ``head_acceleration_m_s2``.
 
+``seat_depth_check`` and ``bed_depth_check`` (run by ``transfer.verify_transfer`` with a chair, a
+bed height): ``placement/seat_depth`` and ``placement/bed_depth``, the forearm pads' lowest point
+(``pads_lowest_z``) below the seat surface during the set-down and the retreat, below the bed
+surface during the insertion and the lift-off; ``seat_place_check``: ``placement/seat_hip``, the
+patient's hip at the end of the set-down on the chair's hip place; ``contact_bounds_checks``: the
+contacts within the scenario's bounds.
+
 For verification against the surrogate's teacher rather than the surrogate, pass
 ``limits.verification_limits(problem, ...)`` (the reference closure) as ``human``.
 
@@ -238,3 +245,93 @@ def _torque_checks(robot, layout: PathLayout, human: HumanLimits | None, S: Samp
         motor = 0.5 * (np.abs(tau[:, j1]) + np.abs(tau[:, j2]))
         lim = pair.motor_torque_Nm
         _worst(f"robot/{group}/{robot.short_name(pair.name, group)}/motor_torque", motor, lim, lim - motor, "N*m", t, rel_tol, out)
+
+
+def pads_lowest_z(robot, q) -> np.ndarray:
+    """World ``z`` of the lowest point of the two forearm pads (cylinders along their frame's ``x``,
+    ``robot.pads``) at each row of ``q`` (shape (n, n_dof), rad or m): shape (n,), m."""
+    from transfer_planner.robot.kinematics import frame_poses
+    from transfer_planner.robot.model import SIDES
+
+    q = np.atleast_2d(np.asarray(q, float))
+    poses = frame_poses(robot, q, [robot.pads[s].frame for s in SIDES])
+    low = np.full(q.shape[0], np.inf)
+    for s in SIDES:
+        p, R = poses[robot.pads[s].frame]
+        az = np.clip(R[:, 2, 0], -1.0, 1.0)  # the pad axis is the frame's x
+        pad = robot.pads[s]
+        low = np.minimum(low, p[:, 2] - 0.5 * pad.length_m * np.abs(az) - pad.radius_m * np.sqrt(1.0 - az * az))
+    return low
+
+
+SEAT_SEGMENTS = ("set_down", "retreat")
+"""Segments during which the forearms are at the chair (lowering the patient onto it, sliding out)."""
+BED_SEGMENTS = ("insertion", "lift_off")
+"""Segments during which the forearms are under the patient on the bed (sliding in, lifting)."""
+
+
+def surface_depth_check(name: str, trajectory, robot, surface_height_m: float, segments, *,
+                        rel_tol: float = 1e-6) -> LimitCheck | None:
+    """``name``: how far the forearm pads' lowest point (``pads_lowest_z``) goes below a surface at
+    ``surface_height_m`` (world ``z``) during ``segments`` (names), m, against 0. ``None`` when the
+    trajectory has none of those segments."""
+    rows = np.zeros(trajectory.n, bool)
+    for seg in trajectory.segments:
+        if seg.name in segments:
+            rows |= (trajectory.t_s >= seg.t_start_s - 1e-9) & (trajectory.t_s <= seg.t_end_s + 1e-9)
+    if not rows.any():
+        return None
+    t = trajectory.t_s[rows]
+    depth = float(surface_height_m) - pads_lowest_z(robot, trajectory.q[rows][:, trajectory.layout.robot])
+    k = int(np.argmax(depth))
+    return LimitCheck(name, float(depth[k]), 0.0, float(-depth[k]), "m", float(t[k]), bool(depth[k] <= rel_tol))
+
+
+def seat_depth_check(trajectory, robot, seat_height_m: float, *, rel_tol: float = 1e-6) -> LimitCheck | None:
+    """``placement/seat_depth``: the pads below the seat surface during the set-down and the retreat
+    (``SEAT_SEGMENTS``): a set-down planned for a lower seat drives the forearms into this one. The
+    other direction, a set-down ending above the seat, is ``transfer.seat_gap_check``."""
+    return surface_depth_check("placement/seat_depth", trajectory, robot, seat_height_m, SEAT_SEGMENTS, rel_tol=rel_tol)
+
+
+def bed_depth_check(trajectory, robot, bed_height_m: float, *, rel_tol: float = 1e-6) -> LimitCheck | None:
+    """``placement/bed_depth``: the pads below the bed surface while they slide in under the patient
+    and lift (``BED_SEGMENTS``): an insertion planned for a lower bed drives the forearms into this one."""
+    return surface_depth_check("placement/bed_depth", trajectory, robot, bed_height_m, BED_SEGMENTS, rel_tol=rel_tol)
+
+
+SEAT_PLACE_TOLERANCE_M = 0.01
+"""Largest horizontal distance (m) of the patient's hip at the end of the set-down from the chair's hip
+place (check ``placement/seat_hip``). A documented choice: the planner's base travel puts the hip on
+it to round-off (0 m on the default scenario); 1 cm leaves room for a file written elsewhere and
+still names a chair that is somewhere else."""
+
+
+def seat_place_check(trajectory, placement, hip_xy_m, *, tolerance_m: float = SEAT_PLACE_TOLERANCE_M,
+                     rel_tol: float = 1e-6) -> LimitCheck | None:
+    """``placement/seat_hip``: horizontal distance (m) of the patient's hip at the set-down's last sample
+    (world: ``placement.to_world(x_hip, z_hip)`` plus the plane offset) from the chair's hip place
+    ``hip_xy_m`` (world x, y, m), against ``tolerance_m``. ``None`` without a set-down."""
+    seg = next((s for s in trajectory.segments if s.name == "set_down"), None)
+    if seg is None:
+        return None
+    i = min(int(round(seg.t_end_s * trajectory.rate_Hz)), trajectory.n - 1)
+    qh = trajectory.q[i, trajectory.layout.human]
+    hip = np.asarray(placement.to_world(qh[0], qh[1]), float) + trajectory.plane_offset_m[i]
+    d = float(np.hypot(hip[0] - hip_xy_m[0], hip[1] - hip_xy_m[1]))
+    return LimitCheck("placement/seat_hip", d, float(tolerance_m), float(tolerance_m) - d, "m", float(trajectory.t_s[i]),
+                      bool(d <= tolerance_m + rel_tol))
+
+
+def contact_bounds_checks(trajectory, contact_bounds_m, *, rel_tol: float = 1e-6) -> list[LimitCheck]:
+    """``contact/back/bounds`` and ``contact/thigh/bounds``: the trajectory's contact distances
+    (``d_back_m``, ``d_thigh_m``, m from the hip) within the scenario's ``contact_bounds_m``
+    (``PlanProblem.contact_bounds_m``: ``{"d_back": (low, high), "d_thigh": (low, high)}``, m), e.g. a back
+    contact beyond a shorter patient's upper body."""
+    out = []
+    for region, d in (("back", trajectory.d_back_m), ("thigh", trajectory.d_thigh_m)):
+        lo, hi = (float(v) for v in contact_bounds_m[f"d_{region}"])
+        margin, limit = (d - lo, lo) if d - lo < hi - d else (hi - d, hi)
+        out.append(LimitCheck(f"contact/{region}/bounds", float(d), limit, float(margin), "m", 0.0,
+                              bool(margin >= -rel_tol * max(abs(limit), 1.0))))
+    return out
