@@ -350,7 +350,7 @@ def test_a_file_without_metadata_is_refused(planned, tmp_path, capsys):
     capsys.readouterr()
     assert main(["verify", str(path), "--scenario", str(scenario)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no metadata lines" in err and "Traceback" not in err
+    assert err.count("\n") == 1 and "metadata = 'missing'" in err and "Traceback" not in err
 
 
 def _edit_meta(key, value):

@@ -14,7 +14,8 @@ and ``DIR`` gets, only when everything has been computed (staged folder, one ren
 * with a robot and a feasible plan (unless ``--no-trajectory``): the executable transfer
   (``timing.transfer``: six phases joined at rest, jerk-limited, at ``--rate-hz``), verified with
   ``timing.transfer.verify_transfer`` (robot limits on every sample, the human side with the
-  reference closure on the carried samples): ``trajectory.csv`` (``timing.csvio``; written only
+  reference closure on the carried samples): ``trajectory.csv`` (``timing.csvio``: metadata lines
+  naming the scenario, patient and geometry, then the samples; written only
   when every limit holds), ``trajectory_joints.png`` and ``trajectory_contacts.png``
   (``timing.plots``), ``report.html`` (``report``: one offline page, the animated transfer with a
   time slider linked to the pressure and friction curves, key numbers, the verification verdict;

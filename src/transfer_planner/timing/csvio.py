@@ -185,9 +185,9 @@ def parse_metadata(text: str, *, source: str = "trajectory") -> TrajectoryMetada
     """``read_metadata`` on the file's text."""
     head, _ = _split(text)
     if not head:
-        raise InputError(source, "no metadata lines", "a trajectory.csv opens with '# key: value' lines naming its scenario "
-                         "hash, patient and geometry (timing.csvio); this file has none (written before they were added?): "
-                         "plan it again")
+        raise InputError(f"{source} metadata", "missing", "a trajectory.csv opens with '# key: value' lines naming its "
+                         "scenario hash, patient and geometry (timing.csvio); this file has none (written before they were "
+                         "added?): plan it again")
     values: dict[str, Any] = {}
     for (line, text_), want in zip(head, METADATA_KEYS):
         m = _META_LINE.match(text_)
