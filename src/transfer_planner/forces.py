@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -342,8 +343,8 @@ def domain_violations(case: Case, query: LoadQuery) -> tuple[str, ...]:
     return tuple(found)
 
 
-def _contact(case: Case, region: str, N: float, f: float) -> ContactReport:
-    util = float(friction_utilization(N, f, case.mu))
+def _contact(case: Case, region: str, N: float, f: float, mu: float) -> ContactReport:
+    util = float(friction_utilization(N, f, mu))
     status = ContactStatus.LOST if N <= 0.0 else ContactStatus.SLIPPING if util > 1.0 else ContactStatus.HOLDING
     width = case.human.surfaces.back_width_m if region == "back" else case.human.surfaces.thigh_width_m
     pressure = case.pressure.evaluate(region, N, width)
@@ -388,10 +389,9 @@ def _solve(case: Case, query: LoadQuery, closure) -> Loads:
         result = family.at(closure.squeeze_N(case.human, query, family))
     loads = Loads(*(float(np.squeeze(getattr(result, n))) for n in LOAD_NAMES))
     if not all(math.isfinite(getattr(loads, n)) for n in LOAD_NAMES):
-        c = case.scenario.forces.contacts_m
         raise InputError(
             "forces.contacts_m",
-            {"d_back": c.d_back, "d_thigh": c.d_thigh},
+            {"d_back": float(np.squeeze(query.d_b)), "d_thigh": float(np.squeeze(query.d_t))},
             f"the {case.scenario.forces.closure.kind} closure ({case.scenario.patient.mode} patient) has no finite solution at this "
             "posture and these contacts (hip and contacts nearly collinear; a passive patient folds at the hip there)",
         )
@@ -420,8 +420,8 @@ class IntervalEnd:
 
 
 def _member(case: Case, query: LoadQuery, loads: Loads, label: str) -> tuple[IntervalEnd, RobotSupport | None]:
-    back = _contact(case, "back", loads.N_back, loads.f_back)
-    thigh = _contact(case, "thigh", loads.N_thigh, loads.f_thigh)
+    back = _contact(case, "back", loads.N_back, loads.f_back, query.mu)
+    thigh = _contact(case, "thigh", loads.N_thigh, loads.f_thigh, query.mu)
     robot = None if case.robot is None else evaluate_robot_support(case, query, loads)
     activation = _hip_activation(case, query, loads.M_hip)
     return IntervalEnd(label, loads, back, thigh, float(activation), _checks(case, back, thigh, activation, robot)), robot
@@ -443,8 +443,13 @@ def evaluate_forces(case: Case, query: LoadQuery | None = None) -> ForcesResult:
     load family, pressure is monotone in the normal force and the friction utilization is
     linear-fractional, so the ends bound each of them), and ``loads`` are those of the cooperative
     (upper) end.
+
+    Every per-query parameter (posture ``q``, rates, contacts, ``mu``) is read from ``query`` alone,
+    by the closure and by the checks alike; a query without ``mu`` takes the scenario's.
     """
     query = forces_query(case) if query is None else query
+    if query.mu is None:
+        query = dataclasses.replace(query, mu=case.mu)
     warnings = domain_violations(case, query)
     closure = case.closure
     if isinstance(closure, HipMomentInterval):
