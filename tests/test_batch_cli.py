@@ -157,3 +157,18 @@ def test_training_domain_warning_and_strict_domain(tmp_path, capsys, caplog):
     out = tmp_path / "out"
     _fails(capsys, ["batch", str(strict), "--grid", "neck=50", "--out", str(out)], "outside the surrogate's training domain: theta_n_rad")
     assert not out.exists()
+
+
+def test_the_combination_limit_applies_to_patients_times_grid(tmp_path, capsys):
+    """Each factor passes alone (10 patients; a 1e12 grid is the limit), the product (1e13) does
+    not: exit 2, one line naming the factors and the product, nothing written."""
+    pop = _pop(tmp_path, [("male", f"1.7{i}", f"7{i}") for i in range(10)])
+    out = tmp_path / "out"
+    grid = ["--grid", "d_b=0.1:0.4:1000", "d_t=0.1:0.3:1000", "hip=60:100:1000", "knee=40:100:1000"]
+    _fails(capsys, ["batch", SCENARIO, "--population", pop, "--out", str(out), *grid],
+           "population x --grid = '10 patients x hip 1000 x knee 1000 x d_b 1000 x d_t 1000': 1e+13 combinations; at most 1e+12")
+    assert not out.exists()
+    # the scenario's default contact axes (21 x 21 points) count too: 2.3e9 given x 441 > 1e12
+    grid = ["--grid", "hip=60:100:1000", "knee=40:100:1000", "trunk=20:40:2300"]
+    _fails(capsys, ["batch", SCENARIO, "--out", str(out), *grid], "1.01e+12 combinations")
+    assert not out.exists()

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from transfer_planner.batch.grid import DEFAULT_CONTACT_POINTS, SLOTS, Axis
+from transfer_planner.batch.grid import DEFAULT_CONTACT_POINTS, MAX_COMBINATIONS, SLOTS, Axis
 from transfer_planner.batch.population import Patient
 from transfer_planner.errors import InputError
 from transfer_planner.scenario import CONTACT_BOUNDS_DEFAULT_FRACTIONS, Scenario
@@ -228,6 +228,8 @@ def describe(
     ids = [p.patient_id for p in patients]
     if len(set(ids)) != len(ids):
         raise InputError("population", next(i for i in ids if ids.count(i) > 1), "repeated patient_id")
+    if not plan:
+        check_combinations(len(patients), ordered)
     links = []
     for patient in patients:
         try:
@@ -255,6 +257,17 @@ def describe(
         scenario=scenario.to_dict(), axes=ordered, patients=tuple(patients), chunk_size=chunk_size,
         block_size=block_size, dtype=dtype, robot=bool(robot), device=device, plan=bool(plan), band=bool(band),
     )
+
+
+def check_combinations(n_patients: int, axes: tuple[Axis, ...]) -> int:
+    """Rows of the run (patients × every axis, the default contact axes included); ``InputError``
+    naming the factors and their product when it exceeds ``grid.MAX_COMBINATIONS``."""
+    grid_rows = math.prod(a.n for a in axes)
+    rows = n_patients * grid_rows
+    if rows > MAX_COMBINATIONS:
+        factors = " x ".join([f"{n_patients} patients", *(f"{a.name} {a.n}" for a in axes if a.n > 1)])
+        raise InputError("population x --grid", factors, f"{rows:.3g} combinations; at most {MAX_COMBINATIONS:.0e} in all (fewer patients or grid points)")
+    return rows
 
 
 def domain_violations(scenario: Scenario, axes: tuple[Axis, ...], patients, links_m=None) -> list[str]:
