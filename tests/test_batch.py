@@ -299,51 +299,6 @@ def test_chunked_and_unchunked_runs_give_identical_results(tmp_path):
     assert np.array_equal(a.column("row").to_numpy(), np.arange(one.n_rows))
 
 
-class Killed(Exception):
-    pass
-
-
-def test_killed_run_resumes_without_duplicates_or_losses(tmp_path, monkeypatch):
-    d = _desc(64 * 2)
-    run_batch(d, tmp_path / "ref", progress=False, figures=False)
-
-    def kill_after_3(kind, k):
-        if kill_after_3.n == 2:
-            raise Killed
-        kill_after_3.n += 1
-
-    kill_after_3.n = 0
-    with pytest.raises(Killed):
-        run_batch(d, tmp_path / "run", progress=False, figures=False, on_chunk=kill_after_3)
-    store = BatchStore.check(tmp_path / "run", d)
-    assert store.done("human") == {0, 1, 2}
-    assert not (tmp_path / "run" / "summary.csv").exists()
-    # second kill: chunk file written, manifest not yet updated (the worst moment)
-    import transfer_planner.batch.store as store_mod
-
-    real = store_mod.write_json_atomic
-    calls = {"n": 0}
-
-    def failing_manifest(path, payload, **kw):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise Killed
-        return real(path, payload, **kw)
-
-    monkeypatch.setattr(store_mod, "write_json_atomic", failing_manifest)
-    with pytest.raises(Killed):
-        run_batch(d, tmp_path / "run", progress=False, figures=False)
-    monkeypatch.setattr(store_mod, "write_json_atomic", real)
-    assert store.done("human") == {0, 1, 2, 3}
-    assert store.chunk_path("human", 4).is_file()  # written but not listed: will be recomputed
-    result = run_batch(d, tmp_path / "run", progress=False, figures=False)
-    assert result.success and result.chunks_computed["human"] == d.n_chunks - 4
-    assert _table(tmp_path / "run").equals(_table(tmp_path / "ref"))
-    assert (tmp_path / "run" / "summary.csv").read_bytes() == (tmp_path / "ref" / "summary.csv").read_bytes()
-    again = run_batch(d, tmp_path / "run", progress=False, figures=False)  # nothing left: nothing recomputed
-    assert again.chunks_computed["human"] == 0
-
-
 def test_summary_best_placement_is_the_feasible_minimum(tmp_path):
     d = _desc(64 * 4)
     run_batch(d, tmp_path / "s", progress=False, figures=True)

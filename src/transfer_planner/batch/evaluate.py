@@ -37,7 +37,7 @@ from transfer_planner.human.hip import hip_strength_Nm, passive_hip_moment_Nm
 from transfer_planner.human.mechanics import friction_utilization, load_family
 from transfer_planner.human.posture import posture_to_q, q_to_posture
 
-__all__ = ["CONSTRAINTS", "PatientContext", "band_levels", "evaluate_rows", "patient_context", "result_columns"]
+__all__ = ["CONSTRAINTS", "PatientContext", "band_levels", "column_units", "evaluate_rows", "patient_context", "result_columns"]
 
 CONSTRAINTS = (
     "contact/back/pressure",
@@ -61,6 +61,31 @@ VALUE_COLUMNS = (
 """Per-row results in the description's dtype. ``hip_activation``: active hip moment over the
 person's strength in its direction (signed, flexion +); ``hip_strength_util``: its magnitude, the
 value ``human/hip/strength`` limits."""
+
+
+_UNITS = {
+    "row": "index (flat C order of flat_order)", "patient": "index into patients", "patient_id": "text",
+    "trunk_deg": "deg", "hip_deg": "deg", "knee_deg": "deg", "neck_deg": "deg", "mu": "1", "d_back_m": "m", "d_thigh_m": "m",
+    "squeeze_N": "N", "M_hip_Nm": "N*m", "N_back_N": "N", "f_back_N": "N", "N_thigh_N": "N", "f_thigh_N": "N",
+    "peak_back_kPa": "kPa", "peak_thigh_kPa": "kPa", "friction_util_back": "1", "friction_util_thigh": "1",
+    "hip_activation": "1 (active hip moment / strength, flexion +)", "hip_strength_util": "1",
+    "ik_status": "text", "torque_util_max": "1", "worst_joint": "text",
+}
+
+
+def column_units(names) -> dict[str, str]:
+    """Unit of each column name (``kPa`` for band columns, ``bool`` for flags)."""
+    out = {}
+    for name in names:
+        if name in _UNITS:
+            out[name] = _UNITS[name]
+        elif name.startswith("ok:") or name in ("feasible", "robot_feasible"):
+            out[name] = "bool"
+        elif "_kPa_" in name:
+            out[name] = "kPa"
+        else:
+            raise KeyError(f"no unit recorded for column {name!r}")
+    return out
 
 
 def flag_column(name: str) -> str:

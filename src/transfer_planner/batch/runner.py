@@ -51,13 +51,28 @@ class BatchResult:
         return self.status is BatchStatus.COMPLETE
 
 
+def chunk_table_bytes(description: BatchDescription, kind: str, start: int, columns: dict) -> bytes:
+    """The Parquet bytes of a chunk's columns, with ``patient_id`` after ``patient`` and the
+    chunk's self-description in the file metadata (``store.chunk_metadata``)."""
+    from transfer_planner.batch.evaluate import column_units
+    from transfer_planner.batch.store import chunk_metadata, patient_id_column
+
+    cols = {}
+    for name, values in columns.items():
+        cols[name] = values
+        if name == "patient":
+            cols["patient_id"] = patient_id_column(description, values)
+    stop = start + len(columns["row"])
+    return table_bytes(cols, chunk_metadata(description, kind, start, stop, column_units(cols)))
+
+
 def human_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
     """Evaluate human chunk ``k``: ``(k, parquet bytes, rows)`` (module level: runs on Dask workers)."""
     from transfer_planner.batch.evaluate import evaluate_rows
 
     start, stop = description.chunk_rows(k)
     with single_blas_thread():
-        return k, table_bytes(evaluate_rows(description, start, stop, threads=threads)), stop - start
+        return k, chunk_table_bytes(description, "human", start, evaluate_rows(description, start, stop, threads=threads)), stop - start
 
 
 def robot_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
@@ -65,7 +80,7 @@ def robot_chunk(description: BatchDescription, k: int, threads: int = 1) -> tupl
     from transfer_planner.batch.robot_pass import evaluate_robot_rows
 
     start, stop = description.chunk_rows(k)
-    return k, table_bytes(evaluate_robot_rows(description, start, stop)), stop - start
+    return k, chunk_table_bytes(description, "robot", start, evaluate_robot_rows(description, start, stop)), stop - start
 
 
 def plan_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
