@@ -397,6 +397,28 @@ def _segments(description: BatchDescription, out: dict, a: int, b: int):
     return pieces
 
 
+def constraint_limits(scenario: dict) -> tuple[float, ...]:
+    """The limit of each of ``CONSTRAINTS`` (kPa, 1, N, 1 ...) from the scenario mapping."""
+    lim, fr = scenario["limits"], scenario["friction"]
+    friction = 1.0 - fr["safety_margin"]
+    return (lim["pressure_kPa"]["back"], friction, lim["N_min_N"], lim["pressure_kPa"]["thigh"], friction, lim["N_min_N"],
+            lim["strength_fraction"])
+
+
+def constraint_margins(scenario: dict, values: dict) -> tuple:
+    """Margin of each of ``CONSTRAINTS`` (≥ 0 holds; the constraint's unit) from result columns ``values``."""
+    limit = constraint_limits(scenario)
+    return (
+        limit[0] - values["peak_back_kPa"],
+        limit[1] - values["friction_util_back"],
+        values["N_back_N"] - limit[2],
+        limit[3] - values["peak_thigh_kPa"],
+        limit[4] - values["friction_util_thigh"],
+        values["N_thigh_N"] - limit[5],
+        limit[6] - values["hip_strength_util"],
+    )
+
+
 def _evaluate_block(description: BatchDescription, ctx: PatientContext, out: dict, a: int, b: int) -> None:
     s = description.scenario
     case, h = ctx.case, ctx.case.human
@@ -454,16 +476,7 @@ def _evaluate_block(description: BatchDescription, ctx: PatientContext, out: dic
     }
     for name, v in values.items():
         out[name][sl] = v
-    lim, fr = s["limits"], s["friction"]
-    margins = (
-        lim["pressure_kPa"]["back"] - peak["back"],
-        (1.0 - fr["safety_margin"]) - util_b,
-        N_b - lim["N_min_N"],
-        lim["pressure_kPa"]["thigh"] - peak["thigh"],
-        (1.0 - fr["safety_margin"]) - util_t,
-        N_t - lim["N_min_N"],
-        lim["strength_fraction"] - np.abs(activation),
-    )
+    margins = constraint_margins(s, values)
     feasible = np.ones(n, dtype=bool)
     with np.errstate(invalid="ignore"):
         for name, m in zip(CONSTRAINTS, margins):

@@ -54,8 +54,12 @@ def heatmap_figure(path: Path, description, summary, p: int) -> Path:
         if ab.name.endswith("_frac"):
             by = by / description_link(description, p, "back")
         ax.plot([bx], [by], marker="*", ms=16, mfc="red", mec="white", ls="none")
+        from transfer_planner.batch.summary import grid_edges
+
+        edges = grid_edges(description, int(summary.best_row[p]))
         handles.append(plt.Line2D([], [], marker="*", ms=12, mfc="red", mec="black", ls="none",
-                                  label=f"optimum {summary.best['peak_back_kPa'][p]:.1f} kPa"))
+                                  label=f"optimum {summary.best['peak_back_kPa'][p]:.1f} kPa"
+                                  + (f" (grid edge: {', '.join(edges)})" if edges else "")))
     ax.set_xlabel(f"{at.name} ({at.unit})")
     ax.set_ylabel(f"{ab.name} ({ab.unit})")
     pat = description.patients[p]
@@ -80,8 +84,12 @@ def _edges(v: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
 
 
-def population_figure(path: Path, description, summary, *, title: str = "best feasible placement per patient (lowest peak back pressure)") -> Path:
-    """Best placement and its peak back pressure against height and BMI, per sex (PNG)."""
+def population_figure(path: Path, description, summary, *, title: str = "best feasible placement per patient (lowest peak back pressure)",
+                      at_edge=None) -> Path:
+    """Best placement and its peak back pressure against height and BMI, per sex (PNG).
+
+    ``at_edge``: bool per patient, best row on an end of a gridded axis; those points get a black
+    ring (the optimum may lie beyond the grid there)."""
     plt = pyplot()
     pats = description.patients
     height = np.array([p.height_m for p in pats])
@@ -95,6 +103,11 @@ def population_figure(path: Path, description, summary, *, title: str = "best fe
             for s, color in (("male", "tab:blue"), ("female", "tab:red")):
                 m = (sex == s) & (summary.best_row >= 0)
                 ax.scatter(x[m], summary.best[name][m], s=12, color=color, label=s, alpha=0.8)
+                if at_edge is not None:
+                    e = m & np.asarray(at_edge, dtype=bool)
+                    if e.any():
+                        ax.scatter(x[e], summary.best[name][e], s=60, facecolors="none", edgecolors="black", linewidths=0.9,
+                                   label=f"{s}: best on a grid edge")
                 miss = (sex == s) & (summary.best_row < 0)
                 if miss.any():
                     ax.scatter(x[miss], np.zeros(miss.sum()), s=18, marker="x", color=color, label=f"{s}: none feasible")

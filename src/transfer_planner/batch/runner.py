@@ -305,6 +305,11 @@ def _finish(store: BatchStore, figures: bool, computed: dict):
             pid = d.patients[p].patient_id
             written.append(str(heatmap_figure(fig_dir / f"heatmap_back_pressure_{pid}.png", d, summary, p).relative_to(store.path)))
         if len(d.patients) > 1:
-            written.append(str(population_figure(fig_dir / "population.png", d, summary).relative_to(store.path)))
+            import numpy as np
+
+            from transfer_planner.batch.summary import grid_edges
+
+            at_edge = np.array([bool(grid_edges(d, int(r))) for r in summary.best_row])
+            written.append(str(population_figure(fig_dir / "population.png", d, summary, at_edge=at_edge).relative_to(store.path)))
     store.mark_complete({"outputs": written})
     return summary

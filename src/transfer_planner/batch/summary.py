@@ -1,8 +1,11 @@
 """Reductions of a finished batch run, read back chunk by chunk (memory bounded by one chunk).
 
 ``reduce_run`` gives, per patient, the number of combinations and of feasible ones, the best
-feasible placement (lowest peak back pressure; ties: lowest row) with its values, and the
-constraint that fails most often (the binding one of a patient with no feasible placement); and,
+feasible placement (lowest peak back pressure; ties: lowest row) with its values, the constraint
+that fails most often over the grid (``most_often_failing``), the constraint closest to its limit
+at the best row (``binding_at_best``: smallest margin relative to its limit), whether the best row
+lies on an end of a gridded axis (``grid_edges``: the optimum may lie beyond the grid) or outside
+the surrogate's training domain (``outside_domain_at_best``: the network extrapolates there); and,
 for the first ``heatmap_patients`` patients, per ``(back contact, thigh contact)`` cell: the lowest
 peak back pressure over the other axes (all rows and feasible rows) and how often each named
 constraint fails. With a robot pass, feasibility includes its constraints.
@@ -22,7 +25,8 @@ from transfer_planner.batch.store import BatchStore
 
 __all__ = ["RunSummary", "reduce_run", "summary_csv"]
 
-BEST_COLUMNS = (*AXIS_COLUMNS, "peak_back_kPa", "peak_thigh_kPa", "friction_util_back", "friction_util_thigh", "M_hip_Nm", "hip_strength_util")
+BEST_COLUMNS = (*AXIS_COLUMNS, "peak_back_kPa", "peak_thigh_kPa", "friction_util_back", "friction_util_thigh", "N_back_N", "N_thigh_N",
+                "M_hip_Nm", "hip_strength_util")
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,10 +49,30 @@ class RunSummary:
     def feasible_fraction(self) -> np.ndarray:
         return self.n_feasible / np.maximum(self.n_rows, 1)
 
-    def binding(self, p: int) -> str:
-        """The constraint failing most often for patient ``p`` ('' if none fails)."""
+    def most_often_failing(self, p: int) -> str:
+        """The constraint failing on most rows of patient ``p`` over the grid ('' if none fails)."""
         counts = self.fail_counts[p]
         return self.constraints[int(np.argmax(counts))] if counts.max() > 0 else ""
+
+    def binding_at_best(self, p: int, scenario: dict) -> tuple[str, float]:
+        """The constraint with the smallest relative margin at patient ``p``'s best row and that
+        margin (margin / limit; margin in the limit's unit where the limit is 0); ``("", nan)``
+        without a feasible row. Robot constraints: ``robot/joint_load`` (1 − torque utilization)."""
+        if self.best_row[p] < 0:
+            return "", float("nan")
+        from transfer_planner.batch.evaluate import constraint_limits, constraint_margins
+
+        values = {c: self.best[c][p] for c in self.best}
+        margins = list(constraint_margins(scenario, values))
+        limits = list(constraint_limits(scenario))
+        names = list(CONSTRAINTS)
+        if "torque_util_max" in values:
+            names.append("robot/joint_load")
+            margins.append(1.0 - values["torque_util_max"])
+            limits.append(1.0)
+        relative = [float(m / lim) if lim > 0 else float(m) for m, lim in zip(margins, limits)]
+        j = int(np.argmin(relative))
+        return names[j], relative[j]
 
 
 def reduce_run(store: BatchStore, *, heatmap_patients: int = 4) -> RunSummary:
@@ -126,6 +150,37 @@ def grid_edges(description, row: int) -> list[str]:
     return out
 
 
+DOMAIN_SLACK = 1e-5
+"""Relative slack of the training-domain test at the best row: the recorded domain is the
+extreme of the training samples (a bound of the sampled range to 3e-7 rad), as in
+``description.domain_violations``."""
+
+
+def outside_domain_at_best(description, p: int, best_values: dict) -> list[str]:
+    """Features of patient ``p``'s best row outside the surrogate's training domain (names, e.g.
+    ``theta_h_rad``); empty when inside, without a best row, or when the closure is not the surrogate."""
+    if not np.isfinite(best_values.get("peak_back_kPa", np.nan)):
+        return []
+    from transfer_planner.batch.evaluate import patient_context
+    from transfer_planner.human.closures import LoadQuery
+    from transfer_planner.human.posture import posture_to_q
+    from transfer_planner.surrogate import SurrogateClosure
+
+    case = patient_context(description, p).case
+    if not isinstance(case.closure, SurrogateClosure) or not case.closure.weights.domain:
+        return []
+    q = posture_to_q(*np.radians([best_values[c] for c in ("trunk_deg", "hip_deg", "knee_deg", "neck_deg")]))
+    zeros = np.zeros(6)
+    query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=float(best_values["d_back_m"]), d_t=float(best_values["d_thigh_m"]),
+                      mu=float(best_values["mu"]))
+    out = []
+    for v in case.closure.domain_violations(case.human, query):
+        slack = DOMAIN_SLACK * max(1.0, abs(v.low), abs(v.high))
+        if v.value < v.low - slack or v.value > v.high + slack:
+            out.append(v.feature)
+    return out
+
+
 def summary_csv(store: BatchStore, summary: RunSummary) -> str:
     """The summary table (one row per patient) as CSV text."""
     d = store.description
@@ -133,13 +188,16 @@ def summary_csv(store: BatchStore, summary: RunSummary) -> str:
     w = csv.writer(buf, lineterminator="\n")
     value_cols = list(summary.best)
     w.writerow(["patient_id", "sex", "height_m", "mass_kg", "bmi", "age_group", "n_combinations", "n_feasible",
-                "feasible_fraction", "best_row", *value_cols, "binding_constraint", "best_at_grid_edge"])
+                "feasible_fraction", "best_row", *value_cols, "most_often_failing_constraint", "binding_constraint_at_best",
+                "binding_relative_margin_at_best", "best_at_grid_edge", "best_outside_training_domain"])
     for p, patient in enumerate(d.patients):
+        binding, margin = summary.binding_at_best(p, d.scenario)
         w.writerow([
             patient.patient_id, patient.sex, f"{patient.height_m:.4f}", f"{patient.mass_kg:.3f}", f"{patient.bmi:.3f}", patient.age_group,
             int(summary.n_rows[p]), int(summary.n_feasible[p]), f"{summary.feasible_fraction[p]:.6f}", int(summary.best_row[p]),
             *("" if not np.isfinite(summary.best[c][p]) else f"{summary.best[c][p]:.6g}" for c in value_cols),
-            summary.binding(p),
+            summary.most_often_failing(p), binding, "" if not np.isfinite(margin) else f"{margin:.6g}",
             ";".join(grid_edges(d, int(summary.best_row[p]))),
+            ";".join(outside_domain_at_best(d, p, {c: summary.best[c][p] for c in summary.best})),
         ])
     return buf.getvalue()
