@@ -255,7 +255,11 @@ def _peak_functions(case) -> dict:
         def exact(N, region=region, width=width):
             return np.asarray(case.pressure.evaluate(region, N, width).peak_kPa, dtype=float)
 
-        out[region] = exact if getattr(case.pressure, "kind", "") == "hertz" else build_table(exact, 4.0 * h.total_mass_kg * g)
+        if getattr(case.pressure, "kind", "") == "hertz":
+            out[region] = exact
+        else:
+            hint = getattr(case.pressure.evaluate(region, np.array([1.0]), width), "limit_force_N", None)
+            out[region] = build_table(exact, 4.0 * h.total_mass_kg * g, limit_hint_N=hint)
     return out
 
 
