@@ -295,16 +295,23 @@ def _scenario(description: BatchDescription):
 
 @functools.lru_cache(maxsize=4)
 def _base_case(description: BatchDescription):
+    """The run's case; without the robot pass, without the robot model (1.1 s to load here, and
+    the human side does not use it): ``robot`` and ``placement`` are ``None`` then."""
+    import dataclasses
+
     from transfer_planner.case import prepare_case
 
-    return prepare_case(_scenario(description))
+    scenario = _scenario(description)
+    if description.robot:
+        return prepare_case(scenario)
+    return dataclasses.replace(prepare_case(scenario.model_copy(update={"robot": None})), scenario=scenario)
 
 
 def patient_case(description: BatchDescription, index: int):
     """``prepare_case`` of the scenario with patient ``index``, sharing the patient-independent parts.
 
     The closure (surrogate weights: 3 ms to load), robot and placement of the run's base case are
-    reused; the human model, the pressure model and the contact bounds are built for this patient
+    reused (no robot model without the robot pass, ``_base_case``); the human model, the pressure model and the contact bounds are built for this patient
     exactly as ``prepare_case`` builds them (``tests/test_batch.py`` checks the two agree).
     """
     import dataclasses

@@ -24,6 +24,7 @@ HATCHES = ("//", "\\\\", "xx", "..", "++", "oo", "--", "||", "**")
 
 def heatmap_figure(path: Path, description, summary, p: int) -> Path:
     """Write the heatmap of patient ``p`` to ``path`` (PNG)."""
+    from matplotlib.collections import PatchCollection
     from matplotlib.patches import Patch, Rectangle
 
     plt = pyplot()
@@ -44,8 +45,9 @@ def heatmap_figure(path: Path, description, summary, p: int) -> Path:
             continue
         hatch = HATCHES[j % len(HATCHES)]
         eb, et = extent[1], extent[0]
-        for i, k in zip(*np.nonzero(mask)):
-            ax.add_patch(Rectangle((et[k], eb[i]), et[k + 1] - et[k], eb[i + 1] - eb[i], fill=False, hatch=hatch, lw=0, color="white"))
+        cells = [Rectangle((et[k], eb[i]), et[k + 1] - et[k], eb[i + 1] - eb[i]) for i, k in zip(*np.nonzero(mask))]
+        # one collection per constraint: adding cells one by one as patches took 2.8 s for 447 cells
+        ax.add_collection(PatchCollection(cells, facecolor="none", edgecolor="white", hatch=hatch, linewidths=0), autolim=False)
         handles.append(Patch(facecolor="none", edgecolor="black", hatch=hatch, label=f"infeasible: {name}"))
     if summary.best_row[p] >= 0:
         bx, by = summary.best["d_thigh_m"][p], summary.best["d_back_m"][p]

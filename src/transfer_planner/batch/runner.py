@@ -13,8 +13,10 @@ once, when it arrives. Chunks are submitted a few per worker at a time, so memor
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import logging
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,15 +95,38 @@ def plan_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple
 _TASKS = {"human": human_chunk, "robot": robot_chunk, "plan": plan_chunk}
 
 
+_BLAS_LIMIT = {"depth": 0, "lock": threading.Lock(), "context": None}
+
+
+@contextlib.contextmanager
 def single_blas_thread():
     """Context: one BLAS thread while chunks are evaluated. The network's GEMMs are small (64 × 65
     by 65 × 4096 per block) and the parallelism is over blocks and chunks, so BLAS threads only
     compete with it: on this shared 2-core machine an 81 × 81 × 6 × 48-patient run took 18.4 s with
     OpenBLAS's default threads against 5.7 s with one (``--threads 2``). Uses ``threadpoolctl``
     (the ``cluster`` extra) when installed; without it, set ``OMP_NUM_THREADS=1`` before Python
-    starts (warned once)."""
-    import contextlib
+    starts (warned once).
 
+    The limit is process-wide, and setting it costs about 3 ms (threadpoolctl inspects the loaded
+    libraries), so nested or concurrent uses inside an active one cost nothing: ``run_batch``
+    enters it once per run, not once per chunk."""
+    with _BLAS_LIMIT["lock"]:
+        outer = _BLAS_LIMIT["depth"] == 0
+        _BLAS_LIMIT["depth"] += 1
+        if outer:
+            _BLAS_LIMIT["context"] = _blas_limit_context()
+            _BLAS_LIMIT["context"].__enter__()
+    try:
+        yield
+    finally:
+        with _BLAS_LIMIT["lock"]:
+            _BLAS_LIMIT["depth"] -= 1
+            if _BLAS_LIMIT["depth"] == 0:
+                context, _BLAS_LIMIT["context"] = _BLAS_LIMIT["context"], None
+                context.__exit__(None, None, None)
+
+
+def _blas_limit_context():
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:
@@ -153,8 +178,9 @@ def run_batch(
     passes = ("plan",) if description.plan else ("human", "robot") if description.robot else ("human",)
     try:
         computed, rates = {}, {}
-        for kind in passes:
-            computed[kind], rates[kind] = _run_pass(store, kind, client, threads, progress, on_chunk)
+        with single_blas_thread() if client is None else contextlib.nullcontext():  # once per run (3 ms each time)
+            for kind in passes:
+                computed[kind], rates[kind] = _run_pass(store, kind, client, threads, progress, on_chunk)
     finally:
         if own_client is not None:
             own_client.close()
@@ -233,7 +259,7 @@ def _results(d: BatchDescription, kind: str, pending: list[int], client, threads
         # ``threads + 1`` chunks are in memory
         from concurrent.futures import ThreadPoolExecutor
 
-        with single_blas_thread(), ThreadPoolExecutor(threads) as pool:
+        with ThreadPoolExecutor(threads) as pool:  # run_batch holds the one-BLAS-thread limit
             yield from _windowed(pool, task, d, pending, threads + 1)
         return
     from dask.distributed import as_completed
