@@ -11,9 +11,16 @@ Measured in one run, medians of the repeats (the machine is shared and noisy: re
   (d_b × d_t × hip, 203 391 placements), with 1 and with ``--threads`` threads, and per CPU
   second of one thread (independent of how busy the shared machine is); and the same through
   ``run_batch`` (Parquet files, manifest, summary; figures off);
-* **per-sample loop** (the named baseline): ``forces.evaluate_forces`` per placement — the
-  package's one-placement evaluation, the same closure (float64), pressure, friction and strength
-  checks — on ``--per-sample`` placements of the same grid;
+* **like-for-like per-sample loop** (the named baseline): per placement exactly what a batch row
+  computes — posture → ``q``, ``load_family`` of one sample, the surrogate's squeeze
+  (``SurrogateClosure.squeeze_N``, float64, one row), the loads, the nominal peak pressure of both
+  contacts (the model evaluated exactly: no per-patient table for one sample), friction
+  utilization, hip activation and the seven flags — on ``--per-sample`` placements of the same
+  grid (``like_for_like_row``; checked against the batch's columns before it is timed);
+* **``evaluate_forces`` loop** (the older, not like-for-like baseline, kept labelled as such): the
+  package's one-placement report, which also computes the 32-corner pressure band, the Hertz
+  comparison, the domain check and the result objects;
+* **CPU**: model name, AVX2 / AVX-512 from ``/proc/cpuinfo``, and the float32 ``np.tanh`` cost;
 * **network vs the FLOP limit**: FLOPs per row of the folded network, its rows/s alone, and the
   float32 GEMM FLOP/s of this machine measured with numpy on the network's shape (64 × 65 by
   65 × 4096) and on 1024³, on 1 and on 2 threads (the 2-core limit);
@@ -71,6 +78,52 @@ def tanh_ns(dtype) -> float:
     return 1e9 * t / x.size
 
 
+def cpu_description() -> dict:
+    """Model name, SIMD flags (AVX2, FMA, AVX-512F) of this machine's CPU (``/proc/cpuinfo``)."""
+    info = {"model_name": "unknown", "avx2": False, "fma": False, "avx512f": False}
+    try:
+        text = open("/proc/cpuinfo").read()
+    except OSError:
+        return info
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() == "model name":
+            info["model_name"] = value.strip()
+        elif key.strip() == "flags":
+            flags = set(value.split())
+            info.update(avx2="avx2" in flags, fma="fma" in flags, avx512f="avx512f" in flags)
+            break
+    return info
+
+
+def like_for_like_row(case, trunk_deg, hip_deg, knee_deg, neck_deg, mu, d_back_m, d_thigh_m) -> dict:
+    """One placement computed the way a batch row is, one sample at a time (float64 surrogate)."""
+    from transfer_planner.human.closures import LoadQuery
+    from transfer_planner.human.hip import hip_strength_Nm, passive_hip_moment_Nm
+    from transfer_planner.human.mechanics import friction_utilization
+    from transfer_planner.human.posture import posture_to_q, q_to_posture
+
+    h, s = case.human, case.scenario
+    q = posture_to_q(*np.radians([trunk_deg, hip_deg, knee_deg, neck_deg]))
+    zeros = np.zeros(6)
+    query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=d_back_m, d_t=d_thigh_m, mu=mu)
+    family = query.family(h)
+    loads = family.at(case.closure.squeeze_N(h, query, family))
+    peak_b = float(case.pressure.evaluate("back", loads.N_back, h.surfaces.back_width_m).peak_kPa)
+    peak_t = float(case.pressure.evaluate("thigh", loads.N_thigh, h.surfaces.thigh_width_m).peak_kPa)
+    util_b, util_t = float(friction_utilization(loads.N_back, loads.f_back, mu)), float(friction_utilization(loads.N_thigh, loads.f_thigh, mu))
+    _, th, tk, _ = q_to_posture(q)
+    active = float(loads.M_hip) - float(passive_hip_moment_Nm(th, tk))
+    flex, ext = hip_strength_Nm(h.sex, h.age_group, h.mass_kg, h.height_m)
+    activation = active / (flex if active > 0 else ext)
+    lim, fr = s.limits, s.friction
+    ok = (peak_b <= lim.pressure_kPa.back, util_b <= 1 - fr.safety_margin, float(loads.N_back) >= lim.N_min_N,
+          peak_t <= lim.pressure_kPa.thigh, util_t <= 1 - fr.safety_margin, float(loads.N_thigh) >= lim.N_min_N,
+          abs(activation) <= lim.strength_fraction)
+    return {"peak_back_kPa": peak_b, "peak_thigh_kPa": peak_t, "friction_util_back": util_b, "friction_util_thigh": util_t,
+            "hip_activation": activation, "ok": ok, "feasible": all(ok)}
+
+
 def memory_probe(grid: list[str], n_patients: int, threads: int, figures: bool = False) -> dict:
     """Peak memory of ``run_batch`` on ``grid`` × ``n_patients`` virtual patients in a fresh process.
 
@@ -110,6 +163,28 @@ GRID_1E8 = ["d_b_frac=0.25:0.75:81", "d_t_frac=0.25:0.85:81", "hip=60:120:31", "
 """× 4 virtual patients: 100 068 372 combinations (382 chunks, 4.1 GiB of Parquet)."""
 
 
+def pytest_approx(value: float, rel: float):
+    """``value`` within ``rel`` relative (a comparison object, as ``pytest.approx`` without pytest)."""
+
+    class _Approx:
+        def __eq__(self, other):
+            return abs(other - value) <= rel * max(abs(value), 1e-12) or (np.isinf(value) and other == value)
+
+        def __repr__(self):
+            return f"{value} ± {rel:g} rel"
+
+    return _Approx()
+
+
+def _margins_near_limits(d, cols, i) -> list[float]:
+    """Relative margins of row ``i`` (a flag may differ from the float64 baseline only near 0)."""
+    from transfer_planner.batch.evaluate import constraint_limits, constraint_margins
+
+    values = {k: float(v[i]) for k, v in cols.items() if k in ("peak_back_kPa", "peak_thigh_kPa", "friction_util_back",
+                                                              "friction_util_thigh", "N_back_N", "N_thigh_N", "hip_strength_util")}
+    return [m / lim if lim else m for m, lim in zip(constraint_margins(d.scenario, values), constraint_limits(d.scenario))]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -128,8 +203,8 @@ def main(argv=None) -> int:
     from transfer_planner.forces import evaluate_forces
     from transfer_planner.scenario import Scenario
 
-    res: dict = {"load_average": os.getloadavg(), "cpu_count": os.cpu_count()}
-    scenario = Scenario.from_mapping({"robot": None})
+    res: dict = {"load_average_before": os.getloadavg(), "cpu_count": os.cpu_count(), **{f"cpu_{k}": v for k, v in cpu_description().items()}}
+    scenario = Scenario.from_mapping({"robot": None})  # the default scenario: layered pressure model, surrogate
     d = describe(scenario, parse_grid(GRID))
     evaluate_rows(d, 0, d.block_size)  # build the patient context once
     n = d.n_rows
@@ -153,19 +228,31 @@ def main(argv=None) -> int:
 
         res["run_batch_rows_per_s"] = n / median_time(full_run, args.repeats)
 
-    # per-sample baseline: forces.evaluate_forces per placement of the same grid
+    # per-sample baselines on placements of the same grid: like for like, and evaluate_forces
     cols = evaluate_rows(d, 0, n)
     picks = np.linspace(0, n - 1, args.per_sample).astype(int)
+    case = patient_context(d, 0).case
+    axes = ("trunk_deg", "hip_deg", "knee_deg", "neck_deg", "mu", "d_back_m", "d_thigh_m")
+    samples = [tuple(float(cols[c][i]) for c in axes) for i in picks]
+    for i, sample in zip(picks, samples):  # the baseline computes what a batch row holds (float32 network there)
+        row = like_for_like_row(case, *sample)
+        assert row["peak_back_kPa"] == pytest_approx(cols["peak_back_kPa"][i], 1e-4), (i, row, cols["peak_back_kPa"][i])
+        assert row["friction_util_thigh"] == pytest_approx(cols["friction_util_thigh"][i], 1e-4)
+        assert row["feasible"] == bool(cols["feasible"][i]) or any(
+            abs(m) < 1e-4 for m in _margins_near_limits(d, cols, i)), (i, row)
+    t = median_time(lambda: [like_for_like_row(case, *x) for x in samples], args.repeats)
+    res["like_for_like_loop_rows_per_s"] = len(samples) / t
+    res["speedup_batch_1thread_vs_like_for_like_loop"] = res["batch_rows_per_s_threads1"] / res["like_for_like_loop_rows_per_s"]
     cases = []
-    for i in picks:
-        s = scenario.to_dict()
-        s["forces"]["posture_deg"] = {"alpha": float(cols["trunk_deg"][i]), "theta_h": float(cols["hip_deg"][i]),
-                                      "theta_k": float(cols["knee_deg"][i]), "theta_n": float(cols["neck_deg"][i])}
-        s["forces"]["contacts_m"] = {"d_back": float(cols["d_back_m"][i]), "d_thigh": float(cols["d_thigh_m"][i])}
-        cases.append(prepare_case(Scenario.from_mapping(s)))  # case preparation is not timed
+    for sample in samples[: max(20, args.per_sample // 4)]:
+        sc = scenario.to_dict()
+        sc["forces"]["posture_deg"] = dict(zip(("alpha", "theta_h", "theta_k", "theta_n"), sample[:4]))
+        sc["forces"]["contacts_m"] = {"d_back": sample[5], "d_thigh": sample[6]}
+        cases.append(prepare_case(Scenario.from_mapping(sc)))  # case preparation is not timed
     t = median_time(lambda: [evaluate_forces(c) for c in cases], args.repeats)
-    res["per_sample_rows_per_s"] = len(cases) / t
-    res["speedup_batch_vs_per_sample"] = res[f"batch_rows_per_s_threads{args.threads}"] / res["per_sample_rows_per_s"]
+    res["evaluate_forces_loop_rows_per_s (also band, Hertz, domain check, report objects)"] = len(cases) / t
+    res["speedup_batch_1thread_vs_evaluate_forces_loop (not like for like)"] = (
+        res["batch_rows_per_s_threads1"] / res["evaluate_forces_loop_rows_per_s (also band, Hertz, domain check, report objects)"])
 
     # network alone and the FLOP limit
     net = patient_context(d, 0).net
@@ -200,6 +287,7 @@ def main(argv=None) -> int:
     if args.memory_1e8:
         res["memory_1e8"] = memory_probe(GRID_1E8, 4, args.threads, figures=True)
 
+    res["load_average_after"] = os.getloadavg()
     width = max(len(k) for k in res)
     for key, value in res.items():
         if isinstance(value, float):
