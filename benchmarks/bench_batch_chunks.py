@@ -72,11 +72,28 @@ def main(argv=None) -> int:
             res[f"chunk_{size}"] = {"chunks": d.n_chunks, "evaluate_rows_per_s": d.n_rows / ew, "run_batch_rows_per_s": d.n_rows / rw,
                                     "evaluate_rows_per_cpu_s": d.n_rows / ec, "run_batch_rows_per_cpu_s": d.n_rows / rc,
                                     "store_cpu_ms_per_chunk": per_chunk_ms}
+        # per-chunk CPU time early and late in the smallest-chunk run
+        size = min(int(x) for x in args.sizes.split(","))
+        d = describe(scenario, parse_grid(GRID), chunk_size=size, block_size=min(size, 4096))
+        stamps = []
+        run_batch(d, f"{tmp}/stamps", progress=False, figures=False, on_chunk=lambda kind, k: stamps.append(time.process_time()))
+        steps = [1e3 * (b - a) for a, b in zip(stamps[:-1], stamps[1:])]
+        res[f"chunk_{size}_cpu_ms_per_chunk_first_32"] = statistics.median(steps[:32])
+        res[f"chunk_{size}_cpu_ms_per_chunk_last_32"] = statistics.median(steps[-32:])
+    import numpy as np
+
+    chunks = np.array([r[1] for r in rows], dtype=float)
+    store_s = np.array([r[1] * r[6] * 1e-3 for r in rows])
+    slope, intercept = np.polyfit(chunks, store_s, 1)
+    res["store_cpu_ms_per_chunk_fit"] = 1e3 * slope
+    res["store_cpu_s_per_run_fit (rows-proportional part, summary)"] = intercept
     res["load_average_after"] = os.getloadavg()
     print(f"rows {res['rows']}, one thread; load average before {res['load_average_before']}, after {res['load_average_after']}")
     print(f"{'chunk':>7} {'chunks':>6} {'eval/s':>10} {'run/s':>10} {'eval/cpu-s':>11} {'run/cpu-s':>10} {'store ms/chunk (cpu)':>21}")
     for size, n, e, r, ec, rc, ms in rows:
         print(f"{size:>7} {n:>6} {e:>10.3g} {r:>10.3g} {ec:>11.3g} {rc:>10.3g} {ms:>21.2f}")
+    for key in [k for k in res if k.startswith(("chunk_", "store_")) and not isinstance(res[k], dict)]:
+        print(f"{key}: {res[key]:.3g}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2)
