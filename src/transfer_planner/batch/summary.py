@@ -161,20 +161,23 @@ def outside_domain_at_best(description, p: int, best_values: dict) -> list[str]:
     ``theta_h_rad``); empty when inside, without a best row, or when the closure is not the surrogate."""
     if not np.isfinite(best_values.get("peak_back_kPa", np.nan)):
         return []
-    from transfer_planner.batch.evaluate import patient_context
+    from transfer_planner.batch.description import scenario_for_patient
+    from transfer_planner.batch.evaluate import _base_case, _scenario
+    from transfer_planner.case import prepare_human
     from transfer_planner.human.closures import LoadQuery
     from transfer_planner.human.posture import posture_to_q
     from transfer_planner.surrogate import SurrogateClosure
 
-    case = patient_context(description, p).case
-    if not isinstance(case.closure, SurrogateClosure) or not case.closure.weights.domain:
+    closure = _base_case(description).closure  # not the patient's whole context: populations may exceed its cache
+    if not isinstance(closure, SurrogateClosure) or not closure.weights.domain:
         return []
+    human = prepare_human(scenario_for_patient(_scenario(description), description.patients[p]))
     q = posture_to_q(*np.radians([best_values[c] for c in ("trunk_deg", "hip_deg", "knee_deg", "neck_deg")]))
     zeros = np.zeros(6)
     query = LoadQuery(q=q, qd=zeros, qdd=zeros, d_b=float(best_values["d_back_m"]), d_t=float(best_values["d_thigh_m"]),
                       mu=float(best_values["mu"]))
     out = []
-    for v in case.closure.domain_violations(case.human, query):
+    for v in closure.domain_violations(human, query):
         slack = DOMAIN_SLACK * max(1.0, abs(v.low), abs(v.high))
         if v.value < v.low - slack or v.value > v.high + slack:
             out.append(v.feature)
