@@ -37,7 +37,7 @@ from transfer_planner.human.hip import hip_strength_Nm, passive_hip_moment_Nm
 from transfer_planner.human.mechanics import friction_utilization, load_family
 from transfer_planner.human.posture import posture_to_q, q_to_posture
 
-__all__ = ["CONSTRAINTS", "PatientContext", "band_levels", "evaluate_rows", "patient_context", "result_columns"]
+__all__ = ["CONSTRAINTS", "PatientContext", "band_levels", "column_units", "evaluate_rows", "patient_context", "result_columns"]
 
 CONSTRAINTS = (
     "contact/back/pressure",
@@ -61,6 +61,31 @@ VALUE_COLUMNS = (
 """Per-row results in the description's dtype. ``hip_activation``: active hip moment over the
 person's strength in its direction (signed, flexion +); ``hip_strength_util``: its magnitude, the
 value ``human/hip/strength`` limits."""
+
+
+_UNITS = {
+    "row": "index (flat C order of flat_order)", "patient": "index into patients", "patient_id": "text",
+    "trunk_deg": "deg", "hip_deg": "deg", "knee_deg": "deg", "neck_deg": "deg", "mu": "1", "d_back_m": "m", "d_thigh_m": "m",
+    "squeeze_N": "N", "M_hip_Nm": "N*m", "N_back_N": "N", "f_back_N": "N", "N_thigh_N": "N", "f_thigh_N": "N",
+    "peak_back_kPa": "kPa", "peak_thigh_kPa": "kPa", "friction_util_back": "1", "friction_util_thigh": "1",
+    "hip_activation": "1 (active hip moment / strength, flexion +)", "hip_strength_util": "1",
+    "ik_status": "text", "torque_util_max": "1", "worst_joint": "text",
+}
+
+
+def column_units(names) -> dict[str, str]:
+    """Unit of each column name (``kPa`` for band columns, ``bool`` for flags)."""
+    out = {}
+    for name in names:
+        if name in _UNITS:
+            out[name] = _UNITS[name]
+        elif name.startswith("ok:") or name in ("feasible", "robot_feasible"):
+            out[name] = "bool"
+        elif "_kPa_" in name:
+            out[name] = "kPa"
+        else:
+            raise KeyError(f"no unit recorded for column {name!r}")
+    return out
 
 
 def flag_column(name: str) -> str:
@@ -230,7 +255,11 @@ def _peak_functions(case) -> dict:
         def exact(N, region=region, width=width):
             return np.asarray(case.pressure.evaluate(region, N, width).peak_kPa, dtype=float)
 
-        out[region] = exact if getattr(case.pressure, "kind", "") == "hertz" else build_table(exact, 4.0 * h.total_mass_kg * g)
+        if getattr(case.pressure, "kind", "") == "hertz":
+            out[region] = exact
+        else:
+            hint = getattr(case.pressure.evaluate(region, np.array([1.0]), width), "limit_force_N", None)
+            out[region] = build_table(exact, 4.0 * h.total_mass_kg * g, limit_hint_N=hint)
     return out
 
 
@@ -266,16 +295,23 @@ def _scenario(description: BatchDescription):
 
 @functools.lru_cache(maxsize=4)
 def _base_case(description: BatchDescription):
+    """The run's case; without the robot pass, without the robot model (1.1 s to load here, and
+    the human side does not use it): ``robot`` and ``placement`` are ``None`` then."""
+    import dataclasses
+
     from transfer_planner.case import prepare_case
 
-    return prepare_case(_scenario(description))
+    scenario = _scenario(description)
+    if description.robot:
+        return prepare_case(scenario)
+    return dataclasses.replace(prepare_case(scenario.model_copy(update={"robot": None})), scenario=scenario)
 
 
 def patient_case(description: BatchDescription, index: int):
     """``prepare_case`` of the scenario with patient ``index``, sharing the patient-independent parts.
 
     The closure (surrogate weights: 3 ms to load), robot and placement of the run's base case are
-    reused; the human model, the pressure model and the contact bounds are built for this patient
+    reused (no robot model without the robot pass, ``_base_case``); the human model, the pressure model and the contact bounds are built for this patient
     exactly as ``prepare_case`` builds them (``tests/test_batch.py`` checks the two agree).
     """
     import dataclasses
@@ -372,6 +408,28 @@ def _segments(description: BatchDescription, out: dict, a: int, b: int):
     return pieces
 
 
+def constraint_limits(scenario: dict) -> tuple[float, ...]:
+    """The limit of each of ``CONSTRAINTS`` (kPa, 1, N, 1 ...) from the scenario mapping."""
+    lim, fr = scenario["limits"], scenario["friction"]
+    friction = 1.0 - fr["safety_margin"]
+    return (lim["pressure_kPa"]["back"], friction, lim["N_min_N"], lim["pressure_kPa"]["thigh"], friction, lim["N_min_N"],
+            lim["strength_fraction"])
+
+
+def constraint_margins(scenario: dict, values: dict) -> tuple:
+    """Margin of each of ``CONSTRAINTS`` (≥ 0 holds; the constraint's unit) from result columns ``values``."""
+    limit = constraint_limits(scenario)
+    return (
+        limit[0] - values["peak_back_kPa"],
+        limit[1] - values["friction_util_back"],
+        values["N_back_N"] - limit[2],
+        limit[3] - values["peak_thigh_kPa"],
+        limit[4] - values["friction_util_thigh"],
+        values["N_thigh_N"] - limit[5],
+        limit[6] - values["hip_strength_util"],
+    )
+
+
 def _evaluate_block(description: BatchDescription, ctx: PatientContext, out: dict, a: int, b: int) -> None:
     s = description.scenario
     case, h = ctx.case, ctx.case.human
@@ -429,16 +487,7 @@ def _evaluate_block(description: BatchDescription, ctx: PatientContext, out: dic
     }
     for name, v in values.items():
         out[name][sl] = v
-    lim, fr = s["limits"], s["friction"]
-    margins = (
-        lim["pressure_kPa"]["back"] - peak["back"],
-        (1.0 - fr["safety_margin"]) - util_b,
-        N_b - lim["N_min_N"],
-        lim["pressure_kPa"]["thigh"] - peak["thigh"],
-        (1.0 - fr["safety_margin"]) - util_t,
-        N_t - lim["N_min_N"],
-        lim["strength_fraction"] - np.abs(activation),
-    )
+    margins = constraint_margins(s, values)
     feasible = np.ones(n, dtype=bool)
     with np.errstate(invalid="ignore"):
         for name, m in zip(CONSTRAINTS, margins):

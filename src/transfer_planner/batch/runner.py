@@ -13,8 +13,10 @@ once, when it arrives. Chunks are submitted a few per worker at a time, so memor
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import logging
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,13 +53,28 @@ class BatchResult:
         return self.status is BatchStatus.COMPLETE
 
 
+def chunk_table_bytes(description: BatchDescription, kind: str, start: int, columns: dict) -> bytes:
+    """The Parquet bytes of a chunk's columns, with ``patient_id`` after ``patient`` and the
+    chunk's self-description in the file metadata (``store.chunk_metadata``)."""
+    from transfer_planner.batch.evaluate import column_units
+    from transfer_planner.batch.store import chunk_metadata, patient_id_column
+
+    cols = {}
+    for name, values in columns.items():
+        cols[name] = values
+        if name == "patient":
+            cols["patient_id"] = patient_id_column(description, values)
+    stop = start + len(columns["row"])
+    return table_bytes(cols, chunk_metadata(description, kind, start, stop, column_units(cols)))
+
+
 def human_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
     """Evaluate human chunk ``k``: ``(k, parquet bytes, rows)`` (module level: runs on Dask workers)."""
     from transfer_planner.batch.evaluate import evaluate_rows
 
     start, stop = description.chunk_rows(k)
     with single_blas_thread():
-        return k, table_bytes(evaluate_rows(description, start, stop, threads=threads)), stop - start
+        return k, chunk_table_bytes(description, "human", start, evaluate_rows(description, start, stop, threads=threads)), stop - start
 
 
 def robot_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
@@ -65,7 +82,7 @@ def robot_chunk(description: BatchDescription, k: int, threads: int = 1) -> tupl
     from transfer_planner.batch.robot_pass import evaluate_robot_rows
 
     start, stop = description.chunk_rows(k)
-    return k, table_bytes(evaluate_robot_rows(description, start, stop)), stop - start
+    return k, chunk_table_bytes(description, "robot", start, evaluate_robot_rows(description, start, stop)), stop - start
 
 
 def plan_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple[int, bytes, int]:
@@ -78,15 +95,38 @@ def plan_chunk(description: BatchDescription, k: int, threads: int = 1) -> tuple
 _TASKS = {"human": human_chunk, "robot": robot_chunk, "plan": plan_chunk}
 
 
+_BLAS_LIMIT = {"depth": 0, "lock": threading.Lock(), "context": None}
+
+
+@contextlib.contextmanager
 def single_blas_thread():
     """Context: one BLAS thread while chunks are evaluated. The network's GEMMs are small (64 × 65
     by 65 × 4096 per block) and the parallelism is over blocks and chunks, so BLAS threads only
     compete with it: on this shared 2-core machine an 81 × 81 × 6 × 48-patient run took 18.4 s with
     OpenBLAS's default threads against 5.7 s with one (``--threads 2``). Uses ``threadpoolctl``
     (the ``cluster`` extra) when installed; without it, set ``OMP_NUM_THREADS=1`` before Python
-    starts (warned once)."""
-    import contextlib
+    starts (warned once).
 
+    The limit is process-wide, and setting it costs about 3 ms (threadpoolctl inspects the loaded
+    libraries), so nested or concurrent uses inside an active one cost nothing: ``run_batch``
+    enters it once per run, not once per chunk."""
+    with _BLAS_LIMIT["lock"]:
+        outer = _BLAS_LIMIT["depth"] == 0
+        _BLAS_LIMIT["depth"] += 1
+        if outer:
+            _BLAS_LIMIT["context"] = _blas_limit_context()
+            _BLAS_LIMIT["context"].__enter__()
+    try:
+        yield
+    finally:
+        with _BLAS_LIMIT["lock"]:
+            _BLAS_LIMIT["depth"] -= 1
+            if _BLAS_LIMIT["depth"] == 0:
+                context, _BLAS_LIMIT["context"] = _BLAS_LIMIT["context"], None
+                context.__exit__(None, None, None)
+
+
+def _blas_limit_context():
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:
@@ -138,8 +178,9 @@ def run_batch(
     passes = ("plan",) if description.plan else ("human", "robot") if description.robot else ("human",)
     try:
         computed, rates = {}, {}
-        for kind in passes:
-            computed[kind], rates[kind] = _run_pass(store, kind, client, threads, progress, on_chunk)
+        with single_blas_thread() if client is None else contextlib.nullcontext():  # once per run (3 ms each time)
+            for kind in passes:
+                computed[kind], rates[kind] = _run_pass(store, kind, client, threads, progress, on_chunk)
     finally:
         if own_client is not None:
             own_client.close()
@@ -218,7 +259,7 @@ def _results(d: BatchDescription, kind: str, pending: list[int], client, threads
         # ``threads + 1`` chunks are in memory
         from concurrent.futures import ThreadPoolExecutor
 
-        with single_blas_thread(), ThreadPoolExecutor(threads) as pool:
+        with ThreadPoolExecutor(threads) as pool:  # run_batch holds the one-BLAS-thread limit
             yield from _windowed(pool, task, d, pending, threads + 1)
         return
     from dask.distributed import as_completed
@@ -290,6 +331,11 @@ def _finish(store: BatchStore, figures: bool, computed: dict):
             pid = d.patients[p].patient_id
             written.append(str(heatmap_figure(fig_dir / f"heatmap_back_pressure_{pid}.png", d, summary, p).relative_to(store.path)))
         if len(d.patients) > 1:
-            written.append(str(population_figure(fig_dir / "population.png", d, summary).relative_to(store.path)))
+            import numpy as np
+
+            from transfer_planner.batch.summary import grid_edges
+
+            at_edge = np.array([bool(grid_edges(d, int(r))) for r in summary.best_row])
+            written.append(str(population_figure(fig_dir / "population.png", d, summary, at_edge=at_edge).relative_to(store.path)))
     store.mark_complete({"outputs": written})
     return summary
