@@ -10,12 +10,19 @@ in an *offline* browser context, and
   the pixels of the scene;
 * renders something: a full-page screenshot with many distinct colours and non-white pixels.
 
-Chromium must be installed (CI: ``apt-get install chromium`` in ``.ci/run``); without it the test
-fails with a message saying so. Playwright's own browser download is never used.
+Chromium is Debian's package (``apt-get install -y chromium``), found as ``chromium`` on ``PATH``;
+playwright's own browser download is never used. Without it the test is *skipped*, with the reason
+printed (``-ra``), so the README's test command passes on a fresh machine; with
+``TRANSFER_PLANNER_REQUIRE_BROWSER=1`` (``.ci/run`` sets it, after installing chromium) a missing
+browser *fails* the test. ``browser_decision`` makes that choice; the tests below check it, also by
+running this test in a subprocess with chromium hidden from ``PATH``.
 """
 
 import io
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +32,35 @@ import report_fixtures
 from transfer_planner.report import write_report
 from transfer_planner.report.html import DIV_ID
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+REQUIRE_BROWSER = "TRANSFER_PLANNER_REQUIRE_BROWSER"
+BROWSER_NAMES = ("chromium", "chromium-browser")
+INSTALL_HINT = "install Debian's package: apt-get install -y chromium (.ci/run does)"
+
+
+def browser_decision(env=os.environ, which=shutil.which) -> tuple[str, str]:
+    """``("run", path)`` when a chromium is on ``env["PATH"]``; otherwise ``("fail", reason)`` if
+    ``env[REQUIRE_BROWSER]`` is ``1`` and ``("skip", reason)`` if not."""
+    path = env.get("PATH", os.defpath)
+    for name in BROWSER_NAMES:
+        found = which(name, path=path)
+        if found:
+            return "run", found
+    reason = f"chromium is not installed (looked for {' or '.join(BROWSER_NAMES)} on PATH); {INSTALL_HINT}"
+    required = env.get(REQUIRE_BROWSER, "").strip()
+    if required not in ("", "0", "1"):
+        return "fail", f"{REQUIRE_BROWSER}={required!r}: expected 1 (require the browser) or 0 / unset"
+    return ("fail", f"{reason}; {REQUIRE_BROWSER}=1 requires it") if required == "1" else ("skip", reason)
+
+
+@pytest.fixture(scope="module")
+def chromium() -> str:
+    """Path of the browser; skips or fails (``browser_decision``) before the report is built."""
+    action, detail = browser_decision()
+    if action == "skip":
+        pytest.skip(detail)
+    if action == "fail":
+        pytest.fail(detail)
+    return detail
 
 _JS_STATE = """(id) => {
   const gd = document.getElementById(id);
@@ -43,7 +78,7 @@ _JS_STATE = """(id) => {
 
 
 @pytest.fixture(scope="module")
-def report_file(tmp_path_factory):
+def report_file(chromium, tmp_path_factory):
     scenario, problem, robot, human, traj = report_fixtures.build()
     verification = report_fixtures.verification(robot, human, traj)
     path = tmp_path_factory.mktemp("report") / "report.html"
@@ -52,11 +87,8 @@ def report_file(tmp_path_factory):
     return path
 
 
-def _browser(p):
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"chromium is not installed (looked for `chromium` on PATH and {CHROMIUM}); "
-                    "install Debian's package: apt-get install -y chromium (.ci/run does)")
-    return p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+def _browser(p, executable: str):
+    return p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
 
 
 def _png(data: bytes) -> np.ndarray:
@@ -81,7 +113,7 @@ def _caption_matches_slider(state):
     return abs(t_caption - t_slider) <= 0.05 + 1e-9  # caption: 2 decimals, slider label: 1
 
 
-def test_report_page_in_headless_chromium(report_file):
+def test_report_page_in_headless_chromium(chromium, report_file):
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -90,7 +122,7 @@ def test_report_page_in_headless_chromium(report_file):
     assert "<script src=" not in html  # plotly.js is inline
     errors, requests = [], []
     with sync_playwright() as p:
-        browser = _browser(p)
+        browser = _browser(p, chromium)
         try:
             context = browser.new_context(offline=True, viewport={"width": 1400, "height": 1200})
             page = context.new_page()
@@ -138,3 +170,57 @@ def test_report_page_in_headless_chromium(report_file):
     non_white = np.any(full < 235, axis=-1).mean()
     assert colours > 200, colours
     assert non_white > 0.05, non_white
+
+
+# --- the skip / fail choice ----------------------------------------------------------------------
+
+
+def _fake_which(found: dict):
+    return lambda name, path=None: found.get(name)
+
+
+def test_browser_decision_runs_skips_or_fails():
+    present = _fake_which({"chromium": "/opt/bin/chromium"})
+    absent = _fake_which({})
+    assert browser_decision({"PATH": "/opt/bin"}, present) == ("run", "/opt/bin/chromium")
+    assert browser_decision({"PATH": "/opt/bin", REQUIRE_BROWSER: "1"}, present) == ("run", "/opt/bin/chromium")
+    assert browser_decision({"PATH": "/x"}, _fake_which({"chromium-browser": "/x/chromium-browser"}))[0] == "run"
+    for env in ({"PATH": "/x"}, {"PATH": "/x", REQUIRE_BROWSER: "0"}, {"PATH": "/x", REQUIRE_BROWSER: ""}):
+        action, reason = browser_decision(env, absent)
+        assert action == "skip" and "chromium is not installed" in reason and "apt-get install -y chromium" in reason
+    action, reason = browser_decision({"PATH": "/x", REQUIRE_BROWSER: "1"}, absent)
+    assert action == "fail" and f"{REQUIRE_BROWSER}=1 requires it" in reason
+    action, reason = browser_decision({"PATH": "/x", REQUIRE_BROWSER: "yes"}, absent)
+    assert action == "fail" and "expected 1" in reason  # a typo in CI must not turn the requirement into a skip
+
+
+def test_browser_decision_uses_the_real_lookup(tmp_path):
+    """With the real ``shutil.which``: an executable named chromium on PATH is found, an empty PATH finds none."""
+    fake = tmp_path / "bin" / "chromium"
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    assert browser_decision({"PATH": str(fake.parent)}) == ("run", str(fake))
+    assert browser_decision({"PATH": str(tmp_path)})[0] == "skip"
+
+
+def _run_hidden(tmp_path, require: str | None) -> subprocess.CompletedProcess:
+    """This file's browser test in a fresh pytest with chromium hidden: PATH holds only an empty folder."""
+    empty = tmp_path / "empty-path"
+    empty.mkdir(exist_ok=True)
+    env = {k: v for k, v in os.environ.items() if k != REQUIRE_BROWSER} | {"PATH": str(empty)}
+    if require is not None:
+        env[REQUIRE_BROWSER] = require
+    node = f"{Path(__file__).resolve()}::test_report_page_in_headless_chromium"
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider", node], env=env,
+                          cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=300)
+
+
+def test_missing_browser_is_a_printed_skip_unless_required(tmp_path):
+    skipped = _run_hidden(tmp_path, None)
+    assert skipped.returncode == 0, skipped.stdout + skipped.stderr
+    assert "1 skipped" in skipped.stdout and "chromium is not installed" in skipped.stdout, skipped.stdout
+    required = _run_hidden(tmp_path, "1")
+    assert required.returncode == 1, required.stdout + required.stderr  # pytest: tests failed
+    assert "1 error" in required.stdout or "1 failed" in required.stdout, required.stdout
+    assert f"{REQUIRE_BROWSER}=1 requires it" in required.stdout, required.stdout

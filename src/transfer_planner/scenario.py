@@ -67,6 +67,15 @@ SCENARIO_MAX_BYTES = 1 << 20
 _MAX_NODES = 20_000
 """Largest number of YAML values (after alias expansion) accepted in a scenario file."""
 
+MAX_NESTING = 64
+"""Deepest nesting of lists and mappings accepted in a scenario file (a scenario is 3 levels deep,
+a plan.json 5); checked on the parser's event stream before anything recursive reads the file."""
+
+N_KNOTS_RANGE = (3, 200)
+"""Posture knots of a plan (``plan.n_knots``, ``plan --knots``): the lifted start, at least one
+inner knot and the carry posture. The one definition: the schema, the CLI flag and the planner
+(``planning.problem.PlanProblem``) all use it."""
+
 
 # --------------------------------------------------------------------------------------------
 # Field types: ranges declared once, next to the field
@@ -114,15 +123,16 @@ def _sequence(n: int, what: str):
     return before
 
 
-def _interval(r: Range):
-    """A ``[low, high]`` pair inside ``r`` with ``low <= high``."""
+def _interval(r: Range, *, strict: bool = False):
+    """A ``[low, high]`` pair inside ``r`` with ``low <= high`` (``strict``: ``low < high``)."""
 
     def after(value):
         lo, hi = value
         for v in value:
             r(v)
-        if lo > hi:
-            raise PydanticCustomError("interval", "expected [low, high] with low <= high")
+        if lo > hi or (strict and lo == hi):
+            raise PydanticCustomError("interval", "expected [low, high] with low < high" if strict else
+                                      "expected [low, high] with low <= high")
         return value
 
     return Annotated[tuple[float, float], BeforeValidator(_sequence(2, f"[low, high] {r.unit}".rstrip())), AfterValidator(after), r]
@@ -232,14 +242,20 @@ CONTACT_BOUNDS_DEFAULT_FRACTIONS = {"d_back": (0.25, 0.75), "d_thigh": (0.25, 0.
 1.75 m, 70 kg man: back 0.15–0.45 m, thigh 0.11–0.36 m from the hip)."""
 
 
+CONTACT_BOUND_RANGES = {"d_back": Range(0.0, 1.5, "m", low_open=True), "d_thigh": Range(0.0, 1.0, "m", low_open=True)}
+"""Where a contact bound may lie, m (person-independent; ``case.contact_bounds`` also keeps it on
+this person's link). The planner needs ``low < high``: a free placement interval."""
+
+
 class ContactBoundsSpec(_Strict):
-    """Where the planner may place the forearms: distance from the hip along the upper body / thigh, m.
+    """Where the planner may place the forearms: distance from the hip along the upper body / thigh, m,
+    as ``[low, high]`` with ``low < high``.
 
     ``null`` (default): ``CONTACT_BOUNDS_DEFAULT_FRACTIONS`` of this person's link lengths.
     """
 
-    d_back: _interval(Range(0.0, 1.5, "m")) | None = None
-    d_thigh: _interval(Range(0.0, 1.0, "m")) | None = None
+    d_back: _interval(CONTACT_BOUND_RANGES["d_back"], strict=True) | None = None
+    d_thigh: _interval(CONTACT_BOUND_RANGES["d_thigh"], strict=True) | None = None
 
 
 class FrictionSpec(_Strict):
@@ -355,7 +371,7 @@ class SolverSpec(_Strict):
 class PlanSpec(_Strict):
     """The posture path of ``plan``: number of knots, robust mode, smoothness weight."""
 
-    n_knots: _int(2, 200) = 12
+    n_knots: _int(*N_KNOTS_RANGE) = 12
     robust: bool = False
     smoothness_weight: _num(0.0, 1e3) = 1e-3
 
@@ -443,6 +459,7 @@ class Scenario(_Strict):
         """Validate a mapping; the first problem becomes a one-line ``InputError`` naming the field."""
         if not isinstance(data, dict):
             raise InputError(source, _short(data), "a scenario must be a mapping of sections (patient:, robot:, ...)")
+        _check_top_level_keys(data, cls)
         try:
             scenario = cls.model_validate(data)
         except ValidationError as exc:
@@ -521,6 +538,29 @@ class Scenario(_Strict):
 def _short(value: Any, limit: int = 60) -> Any:
     text = repr(value)
     return value if len(text) <= limit else text[: limit - 3] + "..."
+
+
+_OUTPUT_SIGNATURES = (
+    ("a plan.json written by transfer-planner plan", {"package", "warm_start", "knots", "constraints", "baselines", "solver_status"},
+     "give the scenario it was planned from, or the resolved_scenario.yaml written beside it"),
+    ("a forces.json written by transfer-planner forces", {"loads", "checks", "support_conditioning", "hip_activation", "contacts"},
+     "its 'scenario' section is the scenario it was computed for (resolved)"),
+)
+"""Top-level keys by which a result file passed as a scenario is recognised (two or more present)."""
+
+
+def _check_top_level_keys(data: dict, model: type[BaseModel]) -> None:
+    """Refuse the first unknown top-level key before the sections are validated (a misspelt section,
+    or a result file given as the scenario, is named as such rather than by a field inside it)."""
+    unknown = [key for key in data if key not in model.model_fields]
+    if not unknown:
+        return
+    key = unknown[0]
+    for what, signature, hint in _OUTPUT_SIGNATURES:
+        if len(signature & set(map(str, data))) >= 2:
+            raise InputError(str(key), _short(data[key]), f"unknown top-level key: the file looks like {what} (an output), "
+                                                          f"not a scenario; {hint}")
+    raise InputError(str(key), _short(data[key]), f"unknown key; allowed here: {', '.join(model.model_fields)}")
 
 
 def _path_like(value: str, suffix: str) -> bool:
@@ -733,6 +773,9 @@ def _check_nodes(node: yaml.Node, source: str) -> None:
             raise InputError(path or "scenario", source, "recursive YAML alias (a value that contains itself)")
         stack = stack + (id(n),)
         where = f"line {n.start_mark.line + 1}" if n.start_mark else "?"
+        if len(stack) > MAX_NESTING + 1:  # aliases can nest deeper than the text does
+            raise InputError(path or "scenario", source, f"nested more than {MAX_NESTING} levels deep ({where}, through aliases); "
+                                                         "not a scenario file")
         if isinstance(n, yaml.ScalarNode):
             if n.tag == _AMBIGUOUS_TAG:
                 raise InputError(path or "scenario", n.value, f"ambiguous YAML 1.1 boolean ({where}); write true or false, or quote it as text")
@@ -757,6 +800,51 @@ def _check_nodes(node: yaml.Node, source: str) -> None:
             walk(value, child, stack)
 
     walk(node, "", ())
+
+
+def _check_nesting(text: str, source: str) -> None:
+    """Refuse more than ``MAX_NESTING`` levels of lists/mappings, naming where the nesting starts.
+
+    Works on the parser's event stream (no recursion), so a file of thousands of brackets is an
+    ``InputError`` rather than a ``RecursionError`` in the composer. Syntax errors are left to
+    the full load, which reports them with their line.
+    """
+    frames: list[list] = []  # [is_mapping, current key, expecting a key, index]
+
+    def consumed() -> None:  # the innermost collection received one value
+        if frames:
+            top = frames[-1]
+            if top[0]:
+                top[2] = True
+            else:
+                top[3] += 1
+
+    def path() -> str:
+        parts = [(f".{f[1]}" if f[0] else f"[{f[3]}]") for f in frames[:-1]]
+        text = "".join(parts[:4]).lstrip(".") + ("..." if len(parts) > 4 else "")
+        return text or "scenario"
+
+    try:
+        for event in yaml.parse(text, Loader=StrictLoader):
+            if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+                if frames and frames[-1][0] and frames[-1][2]:
+                    frames[-1][1], frames[-1][2] = "?", False  # a collection used as a key: refused later
+                frames.append([isinstance(event, yaml.MappingStartEvent), None, True, 0])
+                if len(frames) > MAX_NESTING:
+                    where = f"line {event.start_mark.line + 1}, column {event.start_mark.column + 1}"
+                    raise InputError(path(), source, f"nested more than {MAX_NESTING} levels deep ({where}); "
+                                                     "a scenario is a few levels of sections; not a scenario file")
+            elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+                frames.pop()
+                consumed()
+            elif isinstance(event, (yaml.ScalarEvent, yaml.AliasEvent)):
+                if frames and frames[-1][0] and frames[-1][2]:
+                    frames[-1][1] = getattr(event, "value", "*alias")
+                    frames[-1][2] = False
+                else:
+                    consumed()
+    except yaml.YAMLError:
+        return
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
@@ -785,6 +873,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if "\t" in text:
         line = text[: text.index("\t")].count("\n") + 1
         raise InputError("scenario", source, f"line {line} contains a tab character; indent with spaces")
+    _check_nesting(text, source)
     loader = StrictLoader(text)
     try:
         nodes = []

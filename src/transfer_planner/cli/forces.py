@@ -11,7 +11,7 @@ did not converge, 2 bad input.
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import sys
 from typing import Any
 
@@ -19,7 +19,7 @@ from transfer_planner.case import prepare_case
 from transfer_planner.errors import InputError
 from transfer_planner.forces import ForcesResult, ForcesStatus, SupportStatus, evaluate_forces, forces_query
 from transfer_planner.human.mechanics import LOAD_NAMES, LOAD_UNITS, WELL_CONDITIONED_SUPPORT
-from transfer_planner.io import OutputDir, write_json_atomic
+from transfer_planner.io import OutputDir, json_text, write_json_atomic
 from transfer_planner.scenario import Scenario, load_scenario_data
 
 # flag dest -> path in the scenario mapping
@@ -35,6 +35,8 @@ _OVERRIDES: dict[str, tuple[str, ...]] = {
     "patient_mode": ("patient", "mode"),
 }
 _POSTURE_KEYS = ("alpha", "theta_h", "theta_k", "theta_n")
+OUTPUT_FILES = ("forces.json", "pressure_back.png", "pressure_thigh.png")
+"""Every file ``forces --out`` may write: swapped in as one set (``io.OutputDir``)."""
 
 
 def register(subparsers) -> None:
@@ -127,6 +129,11 @@ def _closure_text(result: ForcesResult) -> str:
     }[c.kind]()
 
 
+def _num(value: float | None, spec: str) -> str:
+    """``value`` formatted with ``spec``, or ``n/a`` for a value past a limit state (``None``, NaN, infinite)."""
+    return format(value, spec) if value is not None and math.isfinite(value) else "n/a"
+
+
 def format_table(result: ForcesResult) -> str:
     """Human-readable report of a forces result."""
     s = result.case.scenario
@@ -151,18 +158,20 @@ def format_table(result: ForcesResult) -> str:
     for r in (result.back, result.thigh):
         p = r.pressure
         util_text = f"{r.friction_utilization:.3f}" if r.status.name != "LOST" else "contact lost (N <= 0)"
-        lines.append(
-            f"{r.region:<6} friction utilization |f|/(mu N) = {util_text}; pressure peak {p.peak_kPa:.2f} kPa "
-            f"({p.peak_mmHg:.0f} mmHg), mean {p.mean_kPa:.2f} kPa, half-width {1e3 * p.half_width_m:.1f} mm"
-        )
+        if math.isfinite(float(p.peak_kPa)):
+            pressure_text = (f"pressure peak {p.peak_kPa:.2f} kPa ({p.peak_mmHg:.0f} mmHg), mean {p.mean_kPa:.2f} kPa, "
+                             f"half-width {1e3 * p.half_width_m:.1f} mm")
+        else:  # past the model's limit state: no value, the state is named on the band line
+            pressure_text = "pressure: no value (past the pressure model's limit state)"
+        lines.append(f"{r.region:<6} friction utilization |f|/(mu N) = {util_text}; {pressure_text}")
         if r.band is not None:
             b = r.band.summary()
             pk, mm = b["peak_kPa"], b["peak_mmHg"]
             lines.append(
-                f"       band {pk['low']:.1f}-{pk['high']:.1f} kPa ({mm['low']:.0f}-{mm['high']:.0f} mmHg)"
+                f"       band {_num(pk['low'], '.1f')}-{_num(pk['high'], '.1f')} kPa ({_num(mm['low'], '.0f')}-{_num(mm['high'], '.0f')} mmHg)"
                 + ("" if b["band_complete"] else " (incomplete: some tissue/pad corners are past a limit state)")
-                + f"; model {b['status']}, {b['limit_state'].lower().replace('_', ' ')} from {b['limit_force_N']:.0f} N; "
-                f"Hertz comparison {r.hertz_peak_kPa:.1f} kPa"
+                + f"; model {b['status']}, {b['limit_state'].lower().replace('_', ' ')} from {_num(b['limit_force_N'], '.0f')} N; "
+                f"Hertz comparison {_num(r.hertz_peak_kPa, '.1f')} kPa"
             )
     if result.back.band is not None:
         lines.append("       context, not limits: capillary closing ~32 mmHg (4.3 kPa); ISO/TS 15066 body-region pressures")
@@ -171,7 +180,7 @@ def format_table(result: ForcesResult) -> str:
         lines.append(
             f"interval  {end.label:<12} M_hip {end.loads.M_hip:8.2f} N*m, N_back {end.loads.N_back:7.1f} N, N_thigh {end.loads.N_thigh:7.1f} N, "
             f"friction back/thigh {end.back.friction_utilization:.3f}/{end.thigh.friction_utilization:.3f}, "
-            f"peak back {end.back.pressure.peak_kPa:.2f} kPa"
+            f"peak back {_num(float(end.back.pressure.peak_kPa), '.2f')} kPa"
         )
     if result.interval:
         lines.append("          the limit checks below are the worst case over the interval; the loads above are its cooperative end")
@@ -224,7 +233,7 @@ def write_pressure_figures(result: ForcesResult, folder) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    out = OutputDir.check(args.out) if args.out is not None else None  # before any expensive work
+    out = OutputDir.check(args.out, files=OUTPUT_FILES) if args.out is not None else None  # before any expensive work
     case = prepare_case(scenario)
     result = evaluate_forces(case, forces_query(case))
     payload = result.to_dict()
@@ -232,7 +241,7 @@ def run(args: argparse.Namespace) -> int:
         with out.staged() as stage:
             write_json_atomic(stage / "forces.json", payload)
             figures = write_pressure_figures(result, stage)
-    print(json.dumps(payload, indent=2) if args.json else format_table(result))
+    print(json_text(payload) if args.json else format_table(result))
     if out is not None:
         stream = sys.stderr if args.json else sys.stdout
         for name in figures:

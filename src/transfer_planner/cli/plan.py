@@ -43,6 +43,9 @@ FIGURES = ("path.png", "snapshots.png", "contact_heatmap.png")
 TRAJECTORY_FIGURES = ("trajectory_joints.png", "trajectory_contacts.png")
 TRAJECTORY_FILE = "trajectory.csv"
 REPORT_FILE = "report.html"
+OUTPUT_FILES = ("plan.json", "resolved_scenario.yaml", *FIGURES, *TRAJECTORY_FIGURES, TRAJECTORY_FILE, REPORT_FILE)
+"""Every file ``plan`` may write into ``--out``: swapped in as one set (a previous run's files that this
+run does not write are removed with it)."""
 
 
 def register(subparsers) -> None:
@@ -90,6 +93,8 @@ def read_warm_start(path: str) -> dict[str, Any]:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError("--warm-start", path, f"not a readable JSON plan file ({exc.__class__.__name__})") from None
+    except RecursionError:  # json's decoder stops at the interpreter's depth limit; a plan.json is a few levels deep
+        raise InputError("--warm-start", path, "JSON nested too deeply; not a plan.json written by transfer-planner plan") from None
     data = doc.get("warm_start") if isinstance(doc, dict) else None
     if not isinstance(data, dict):
         raise InputError("--warm-start", path, "no warm_start section: give a plan.json written by transfer-planner plan")
@@ -163,15 +168,15 @@ def _summary(run, sc_path: str, out_path: Path, files: list[str]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from transfer_planner.case import prepare_case
-    from transfer_planner.io import OutputDir, write_json_atomic, write_text_atomic
-    from transfer_planner.scenario import Scenario
+    from transfer_planner.io import OutputDir, json_text, write_json_atomic, write_text_atomic
+    from transfer_planner.scenario import N_KNOTS_RANGE, Scenario
 
-    _check_range("--knots", args.knots, 3, 200)
+    _check_range("--knots", args.knots, *N_KNOTS_RANGE)
     if args.rate_hz is not None and not (math.isfinite(args.rate_hz) and 10.0 <= args.rate_hz <= 2000.0):
         raise InputError("--rate-hz", args.rate_hz, "must be a number in [10, 2000] Hz")
     _check_range("--starts", args.starts, 1, 64)
     scenario = Scenario.from_yaml(args.scenario)
-    out = OutputDir.check(args.out)  # a real write, before any expensive work
+    out = OutputDir.check(args.out, files=OUTPUT_FILES)  # a real write and every target, before any expensive work
     warm = read_warm_start(args.warm_start) if args.warm_start is not None else None
     if not args.no_figures:
         try:
@@ -229,11 +234,8 @@ def run(args: argparse.Namespace) -> int:
                                  limit_kPa=problem.pressure_limit_Pa["back"] / 1e3, feasible=run_.feasible)
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
-    stale = (set(FIGURES) | set(TRAJECTORY_FIGURES) | {TRAJECTORY_FILE, REPORT_FILE}) - set(figures) - set(files)
-    for name in stale:  # a previous run's files in the same folder would not match this plan
-        (out.path / name).unlink(missing_ok=True)
     if args.json:
-        print(json.dumps(payload, indent=2))
+        print(json_text(payload))
     else:
         summary = _summary(run_, str(args.scenario), out.path, files + figures)
         head, _, written = summary.rpartition("\n")

@@ -34,6 +34,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from transfer_planner.pressure.cases import CaseDesign, generate_cases
 
+    if args.seed < 0:  # numpy's generators take non-negative seeds only
+        raise InputError("--seed", args.seed, "must be an integer >= 0")
     try:
         kw = {}
         if args.grid == "small":

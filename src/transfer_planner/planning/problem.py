@@ -24,6 +24,7 @@ import numpy as np
 from transfer_planner.errors import InputError, check_interval
 from transfer_planner.human.model import HumanModel
 from transfer_planner.human.posture import ANATOMICAL_RANGES
+from transfer_planner.scenario import N_KNOTS_RANGE
 from transfer_planner.surrogate.weights import SurrogateWeights
 
 POSTURE = ("alpha", "theta_h", "theta_k", "theta_n")
@@ -208,8 +209,9 @@ class PlanProblem:
                 raise InputError("limits.pressure", sorted(self.pressure_limit_Pa), "needs back and thigh")
             _finite(f"limits.pressure.{region}", self.pressure_limit_Pa[region], 1e-3, 1e9)
         object.__setattr__(self, "pressure_limit_Pa", {r: float(self.pressure_limit_Pa[r]) for r in ("back", "thigh")})
-        if isinstance(self.n_knots, bool) or not isinstance(self.n_knots, int) or not 3 <= self.n_knots <= 200:
-            raise InputError("plan.n_knots", self.n_knots, "must be an integer in [3, 200]")
+        lo_knots, hi_knots = N_KNOTS_RANGE  # the schema's range (one definition)
+        if isinstance(self.n_knots, bool) or not isinstance(self.n_knots, int) or not lo_knots <= self.n_knots <= hi_knots:
+            raise InputError("plan.n_knots", self.n_knots, f"must be an integer in [{lo_knots}, {hi_knots}]")
         if len(self.start_posture) != 4:
             raise InputError("start_posture", self.start_posture, "expected (alpha, theta_h, theta_k, theta_n) in rad")
         object.__setattr__(self, "start_posture", tuple(_finite(f"start_posture.{n}", v) for n, v in zip(POSTURE, self.start_posture)))

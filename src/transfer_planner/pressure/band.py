@@ -14,6 +14,7 @@ Context values reported beside a pressure (not limits): capillary closing pressu
 from __future__ import annotations
 
 import itertools
+import math
 import warnings
 from dataclasses import dataclass, replace
 from typing import Any
@@ -90,21 +91,25 @@ class PressureBand:
     complete: Any
 
     def summary(self, index: Any = ()) -> dict:
-        """Report entry (kPa and mmHg, with the context values) for one sample of the batch."""
-        def at(x):
-            v = np.asarray(x)[index] if np.ndim(x) else x
-            return float(v)
+        """Report entry (kPa and mmHg, with the context values) for one sample of the batch.
+
+        A value past a limit state (NaN or infinite: the model does not extrapolate) is ``None``
+        (JSON ``null``); ``status`` and ``limit_state`` name the state.
+        """
+        def at(x, scale=1.0):
+            v = float(np.asarray(x)[index] if np.ndim(x) else x) * scale
+            return v if math.isfinite(v) else None
 
         nom = self.nominal
         return {
-            "peak_kPa": {"nominal": at(nom.peak_kPa), "low": at(self.peak_low_Pa) * 1e-3, "high": at(self.peak_high_Pa) * 1e-3},
-            "peak_mmHg": {"nominal": at(nom.peak_mmHg), "low": at(self.peak_low_Pa) * MMHG_PER_PA, "high": at(self.peak_high_Pa) * MMHG_PER_PA},
-            "mean_kPa": {"nominal": at(nom.mean_kPa), "low": at(self.mean_low_Pa) * 1e-3, "high": at(self.mean_high_Pa) * 1e-3},
-            "half_width_mm": {"nominal": at(nom.half_width_m) * 1e3, "low": at(self.half_width_low_m) * 1e3, "high": at(self.half_width_high_m) * 1e3},
-            "indentation_mm": at(nom.indentation_m) * 1e3,
+            "peak_kPa": {"nominal": at(nom.peak_kPa), "low": at(self.peak_low_Pa, 1e-3), "high": at(self.peak_high_Pa, 1e-3)},
+            "peak_mmHg": {"nominal": at(nom.peak_mmHg), "low": at(self.peak_low_Pa, MMHG_PER_PA), "high": at(self.peak_high_Pa, MMHG_PER_PA)},
+            "mean_kPa": {"nominal": at(nom.mean_kPa), "low": at(self.mean_low_Pa, 1e-3), "high": at(self.mean_high_Pa, 1e-3)},
+            "half_width_mm": {"nominal": at(nom.half_width_m, 1e3), "low": at(self.half_width_low_m, 1e3), "high": at(self.half_width_high_m, 1e3)},
+            "indentation_mm": at(nom.indentation_m, 1e3),
             "status": PressureStatus(int(np.asarray(nom.status)[index])).name,
             "band_complete": bool(np.asarray(self.complete)[index]),
-            "limit_force_N": nom.limit_force_N,
+            "limit_force_N": at(nom.limit_force_N),
             "limit_state": nom.limit_state.name,
             "context": {"capillary_closing_mmHg": CAPILLARY_CLOSING_MMHG},
         }

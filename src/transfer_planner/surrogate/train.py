@@ -45,7 +45,7 @@ from transfer_planner.surrogate.features import (
     require_columns,
 )
 from transfer_planner.surrogate.metrics import regression_metrics
-from transfer_planner.surrogate.weights import ACTIVATIONS, OUTPUTS, SurrogateWeights, check_weights_path, save_weights
+from transfer_planner.surrogate.weights import ACTIVATIONS, OUTPUTS, SurrogateWeights, save_weights, sidecar_path
 
 log = logging.getLogger(__name__)
 
@@ -123,6 +123,8 @@ class TrainConfig:
             raise InputError("--lr", self.lr, "must be a number > 0")
         if self.max_minutes is not None and not (self.max_minutes > 0):
             raise InputError("--max-minutes", self.max_minutes, "must be a number > 0")
+        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1):
+            raise InputError("--threads", self.threads, "must be an integer >= 1 (torch CPU threads), or left out for torch's default")
 
 
 @dataclass(frozen=True, slots=True)
@@ -276,8 +278,8 @@ def train(data: TrainingData, config: TrainConfig) -> TrainResult:
     torch = torch_model.torch
     if config.device == "cuda" and not torch.cuda.is_available():
         raise InputError("--device", "cuda", "CUDA is not available to this torch build on this machine; use --device cpu")
-    if config.threads:
-        torch.set_num_threads(int(config.threads))
+    if config.threads is not None:
+        torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True, warn_only=config.device == "cuda")
     device = torch.device(config.device)
@@ -416,10 +418,18 @@ def train_from_file(data_path: str | Path, out_path: str | Path, config: TrainCo
     """Load ``data_path``, train, and write ``out_path`` (``.npz`` + ``.json``).
 
     Everything that can be checked before training is: the output path (suffix, folder
-    creatable and writable), the data's columns (no torch needed for that), then torch.
+    creatable and writable, neither file a folder; nothing is created), the data's columns (no
+    torch needed for that), then torch. The two files are swapped in together (``io.OutputDir``):
+    a failed run leaves no new folder and the old weights untouched.
     """
-    check_weights_path(out_path)
+    from transfer_planner.io import OutputDir
+
+    target = Path(out_path)
+    if target.suffix != ".npz":
+        raise InputError("--out", str(target), "the weights file must end in .npz")
+    out = OutputDir.check(target.parent, field="--out", files=(target.name, sidecar_path(target).name))
     data = load_training_data(data_path, config.split, config.seed)
     result = train(data, config)
-    save_weights(out_path, result.weights)
+    with out.staged() as stage:
+        save_weights(stage / target.name, result.weights)
     return result
