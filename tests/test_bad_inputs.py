@@ -316,3 +316,24 @@ def test_result_files_given_as_the_scenario(tmp_path, capsys):
     typo = tmp_path / "typo.yaml"
     typo.write_text("patiant: {sex: male}\npatient: {mu: 0.5}\n")
     refused(capsys, tmp_path, ["forces", str(typo)], "error: patiant = ", "unknown key; allowed here: patient, bed")
+
+
+def test_deep_nesting_in_side_files(tmp_path, capsys):
+    """The same crash class in the files a scenario points to: a weights sidecar and a robot's limits file."""
+    import shutil
+
+    from transfer_planner.surrogate.weights import default_weights_path
+
+    weights = tmp_path / "w.npz"
+    shutil.copy(default_weights_path(), weights)
+    (tmp_path / "w.json").write_text("[" * 100_000 + "]" * 100_000)
+    refused(capsys, tmp_path, ["forces", "--weights", str(weights), "--out", str(tmp_path / "out")],
+            "forces.closure.weights", "nested too deeply")
+    robots = Path(__import__("transfer_planner").__file__).parent / "data" / "robots"
+    shutil.copy(robots / "nursing_robot.urdf", tmp_path / "r.urdf")
+    (tmp_path / "r.limits.yaml").write_text("joints: " + "[" * 3000 + "]" * 3000 + "\n")
+    refused(capsys, tmp_path, ["robot", "show", "--urdf", str(tmp_path / "r.urdf"), "--out", str(tmp_path / "fig")],
+            "limits", "nested too deeply")
+    sc = tmp_path / "robot.yaml"
+    sc.write_text(f"robot: {{urdf: {tmp_path / 'r.urdf'}}}\n")
+    refused(capsys, tmp_path, ["forces", str(sc), "--out", str(tmp_path / "out")], "robot.urdf", "nested too deeply")

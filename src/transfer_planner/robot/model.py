@@ -438,6 +438,8 @@ def _read_side_file(path: Path) -> _SideFile:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise InputError("limits", str(path), f"not valid YAML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:  # the YAML composer recurses once per level
+        raise InputError("limits", str(path), "nested too deeply; not a limits side file") from None
     if not isinstance(data, dict):
         raise InputError("limits", str(path), "expected a mapping at the top level")
     try:

@@ -293,10 +293,12 @@ def load_weights(path: str | os.PathLike) -> SurrogateWeights:
             meta = json.loads(side.read_text())
         except (OSError, ValueError) as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
             raise InputError("weights", str(side), f"sidecar is not valid JSON ({exc}); delete it to use the copy inside the .npz") from None
+        except RecursionError:  # json's decoder stops at the interpreter's depth limit
+            raise InputError("weights", str(side), "sidecar JSON is nested too deeply; delete it to use the copy inside the .npz") from None
     elif "metadata_json" in data:
         try:
             meta = json.loads(str(data["metadata_json"]))
-        except ValueError as exc:
+        except (ValueError, RecursionError) as exc:
             raise InputError("weights", str(path), f"metadata_json inside the .npz is not valid JSON ({exc})") from None
     else:
         meta = {}
