@@ -171,6 +171,6 @@ def _params():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", _params())
+@pytest.mark.parametrize("command", list(_params()))
 def test_readme_command_runs(command, scratch, monkeypatch, capsys):
     assert _run(command, scratch, monkeypatch, capsys) == 0
