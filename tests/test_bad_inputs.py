@@ -337,3 +337,10 @@ def test_deep_nesting_in_side_files(tmp_path, capsys):
     sc = tmp_path / "robot.yaml"
     sc.write_text(f"robot: {{urdf: {tmp_path / 'r.urdf'}}}\n")
     refused(capsys, tmp_path, ["forces", str(sc), "--out", str(tmp_path / "out")], "robot.urdf", "nested too deeply")
+
+
+def test_robot_picture_target_that_is_a_folder(tmp_path, capsys):
+    out = tmp_path / "fig"
+    (out / "robot_nursing_robot_carry.png").mkdir(parents=True)
+    refused(capsys, tmp_path, ["robot", "show", "--config", "carry", "--out", str(out)], "--out",
+            "robot_nursing_robot_carry.png is an existing folder")

@@ -79,7 +79,8 @@ def run_show(args: argparse.Namespace) -> int:
     else:
         label = args.config or "home"
         q = model.configuration(label)
-    out = OutputDir.check(args.out)  # before any work; the folder appears only on success
+    name = f"robot_{model.name}_{label}.png"
+    out = OutputDir.check(args.out, files=(name,))  # before any work; the folder appears only on success
     tau_g = gravity_torques(model, q)
     print(f"robot {model.name} ({model.urdf_path}): {model.n_dof} joints, configuration {label}")
     print(_table(model, q, tau_g))
@@ -89,7 +90,6 @@ def run_show(args: argparse.Namespace) -> int:
     for pair in model.coupled_pairs:
         print(f"2R pair {pair.name}: {pair.joints[0]} + {pair.joints[1]}, "
               f"2 motors x {pair.motor_torque_Nm:g} N.m")
-    name = f"robot_{model.name}_{label}.png"
     fig = draw_robot(model, q, title=f"{model.name} — {label}")
     with out.staged() as stage:
         fig.savefig(stage / name, dpi=110)
