@@ -106,6 +106,32 @@ def test_every_readme_command_is_checked():
     assert not stale, f"CHECKED commands no longer in the README: {stale}"
 
 
+def inline_commands(text: str) -> list[list[str]]:
+    """The ``transfer-planner`` commands quoted in the README's prose (inline code, outside the
+    shell blocks): measurement commands such as the 21-minute ``train`` run, as argument lists."""
+    prose = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
+    found = []
+    for span in re.findall(r"`([^`]+)`", prose):
+        tokens = shlex.split(span)
+        if "transfer-planner" in tokens and tokens.index("transfer-planner") + 1 < len(tokens):
+            found.append(tokens[tokens.index("transfer-planner") + 1:])
+    return found
+
+
+def test_every_inline_readme_command_parses():
+    """Commands quoted in the prose are not run (they take minutes on the full data), but each names
+    a real sub-command, and each one written with its flags is accepted by the CLI's own parser."""
+    from transfer_planner.cli import COMMAND_MODULES, build_parser
+
+    commands = inline_commands(README.read_text(encoding="utf-8"))
+    assert any(c[0] == "train" and len(c) > 4 for c in commands), commands  # the shipped weights' command is found
+    names = {m.replace("_", "-") for m in COMMAND_MODULES}
+    for argv in commands:
+        assert argv[0] in names, argv
+        if len(argv) > 1:
+            build_parser().parse_args(argv)  # a stale or misspelt flag exits 2 here
+
+
 def test_readme_parser_joins_continuations_and_chains():
     text = "```\nnot a shell block: it's a diagram\n```\n```bash\n. .venv/bin/activate && transfer-planner plan a.yaml --out o/   # comment\n" \
            "transfer-planner forces --x 1 \\\n    --y 2   # more\n```\n"
