@@ -5,7 +5,7 @@ planner's problem: patient mode, closure, carry ranges against the surrogate's d
 (by creating and removing a file there), ``--warm-start`` (a readable plan.json of this
 problem's shape: knots, robot, robust rows), the flag values. Then the plan is solved, re-checked
 with the reference closure (the passive hip for a passive patient), compared with its baselines,
-and ``DIR`` gets, only when everything has been computed (staged folder, one rename):
+and ``DIR`` gets, only when everything has been computed (staged, then swapped in as one set; ``io.OutputDir``):
 
 * ``plan.json``: the plan and every number behind it (``planning.report``);
 * ``resolved_scenario.yaml``: the scenario with every default filled in;
