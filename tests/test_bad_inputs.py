@@ -344,3 +344,13 @@ def test_robot_picture_target_that_is_a_folder(tmp_path, capsys):
     (out / "robot_nursing_robot_carry.png").mkdir(parents=True)
     refused(capsys, tmp_path, ["robot", "show", "--config", "carry", "--out", str(out)], "--out",
             "robot_nursing_robot_carry.png is an existing folder")
+
+
+@pytest.mark.parametrize("text, expect", [
+    ("plan: {n_knots: 1" + "0" * 5000 + "}\n", ("plan.n_knots", "an integer of 5001 characters")),  # int() refuses > 4300 digits
+    ("patient: {sex: male}\x00\n", ("scenario", "unacceptable character #x0000")),  # the YAML reader, before parsing
+])
+def test_scalars_the_yaml_library_cannot_read(tmp_path, capsys, text, expect):
+    sc = tmp_path / "s.yaml"
+    sc.write_text(text)
+    refused(capsys, tmp_path, ["forces", str(sc), "--out", str(tmp_path / "out")], *expect)

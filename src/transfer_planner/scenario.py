@@ -757,6 +757,9 @@ StrictLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
 StrictLoader.add_constructor(_AMBIGUOUS_TAG, lambda loader, node: _Ambiguous(loader.construct_scalar(node)))
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+_INT_TAG = "tag:yaml.org,2002:int"
+_MAX_INT_DIGITS = 30
+"""Longest integer literal accepted (every integer field is far shorter; Python refuses > 4300 digits)."""
 _STR_TAG = "tag:yaml.org,2002:str"
 
 
@@ -779,6 +782,9 @@ def _check_nodes(node: yaml.Node, source: str) -> None:
         if isinstance(n, yaml.ScalarNode):
             if n.tag == _AMBIGUOUS_TAG:
                 raise InputError(path or "scenario", n.value, f"ambiguous YAML 1.1 boolean ({where}); write true or false, or quote it as text")
+            if n.tag == _INT_TAG and len(n.value) > _MAX_INT_DIGITS:  # Python refuses to convert > 4300 digits
+                raise InputError(path or "scenario", _short(n.value), f"an integer of {len(n.value)} characters ({where}); "
+                                                                      f"at most {_MAX_INT_DIGITS}")
             return
         if isinstance(n, yaml.SequenceNode):
             for i, item in enumerate(n.value):
@@ -874,7 +880,10 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         line = text[: text.index("\t")].count("\n") + 1
         raise InputError("scenario", source, f"line {line} contains a tab character; indent with spaces")
     _check_nesting(text, source)
-    loader = StrictLoader(text)
+    try:
+        loader = StrictLoader(text)
+    except yaml.YAMLError as exc:  # the reader refuses control characters (NUL, ...) before parsing
+        raise InputError("scenario", source, f"is not valid YAML: {_yaml_problem(exc)}") from None
     try:
         nodes = []
         while loader.check_node():
