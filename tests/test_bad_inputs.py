@@ -238,6 +238,13 @@ def test_plan_outputs_are_strict_json(tmp_path, capsys):
     assert strict_json((out / "plan.json").read_text()) == printed
     for path in out.glob("*.json"):
         strict_json(path.read_text())
+    from transfer_planner.pressure.model import PressureStatus
+
+    for region in ("back", "thigh"):  # every knot's pressure names its model state; a null value is never OK
+        entry = printed["pressures"][region]
+        assert len(entry["status"]) == len(entry["peak_kPa"]) == 6
+        assert set(entry["status"]) <= {s.name for s in PressureStatus}
+        assert all(s != "OK" for v, s in zip(entry["peak_kPa"], entry["status"]) if v is None)
 
 
 def test_json_writer_refuses_nan(tmp_path):

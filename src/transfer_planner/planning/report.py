@@ -64,8 +64,11 @@ def knot_table(nlp: PlanNLP, result: PlanResult) -> dict[str, Any]:
     pressures: dict[str, Any] = {"model": getattr(problem.pressure, "kind", type(problem.pressure).__name__)}
     for region, N in (("back", loads.N_back), ("thigh", loads.N_thigh)):
         Np = np.maximum(np.asarray(N, float), 0.0)
-        entry = {"peak_kPa": 1e-3 * np.asarray(problem.pressure.evaluate(region, Np, widths[region]).peak_Pa, float) * np.ones_like(Np),
+        res = problem.pressure.evaluate(region, Np, widths[region])
+        entry = {"peak_kPa": 1e-3 * np.asarray(res.peak_Pa, float) * np.ones_like(Np),
                  "limit_kPa": 1e-3 * problem.pressure_limit_Pa[region]}
+        if getattr(res, "status", None) is not None:  # a value past a limit state is null; its state is named here
+            entry["status"] = [str(n) for n in np.broadcast_to(res.status_names, Np.shape)]
         band = pressure_band(problem.pressure, region, Np, widths[region])
         if band is not None:
             entry["band_low_kPa"], entry["band_high_kPa"] = 1e-3 * band[0], 1e-3 * band[1]
