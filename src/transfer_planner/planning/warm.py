@@ -92,7 +92,9 @@ def read_warm_start(path: str) -> WarmStart:
         raise InputError("--warm-start", path, "file not found (a plan.json written by transfer-planner plan)")
     try:
         doc = json.loads(p.read_text(encoding="utf-8"), parse_constant=_no_constant)
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+    except RecursionError:  # json's decoder stops at the interpreter's depth limit; a plan.json is a few levels deep
+        raise InputError("--warm-start", path, "JSON nested too deeply; not a plan.json written by transfer-planner plan") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise InputError("--warm-start", path, f"not a readable JSON plan file ({exc.__class__.__name__})") from None
     data = doc.get("warm_start") if isinstance(doc, dict) else None
     if not isinstance(data, dict):
