@@ -12,9 +12,10 @@ patient:
 bed:
   surface_height_m: 0.50
   hip_robot_m: [0.45, 0.0]
+  frame: {thickness_m: 0.08}      # 0.28 m clear under the frame: the small base (0.26 m high) fits under it
 chair:
   seat_height_m: 0.45
-  hip_robot_m: [0.45, -0.8]
+  hip_robot_m: [0.45, -1.55]      # a wheelchair past the bed's foot end (at -0.8 m it stood where her legs lie)
 pressure:                         # the small robot's pads have a 50 mm outer radius
   back: {cover_radius_m: 0.05, effective_modulus_kPa: 38.0}
   thigh: {cover_radius_m: 0.05, effective_modulus_kPa: 29.0}

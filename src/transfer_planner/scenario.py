@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, get_args, get_origin
 
 import yaml
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from transfer_planner.errors import InputError
@@ -182,18 +182,187 @@ class PatientSpec(_Strict):
     hip_moment_range_Nm: _interval(Range(-1000.0, 1000.0, "N*m")) | None = None
 
 
+# ---- the world: bed (frame, mattress), chair (presets), floor ------------------------------
+# The floor is the plane z = 0 of the robot frame (its origin lies on the floor under the base's
+# start pose); it has no keys. Geometry and the checks that couple these sections (footprints,
+# the robot base under the bed, the patient on the mattress and on the seat) are in
+# ``transfer_planner.world.furniture``; ``Scenario.check`` calls them.
+
+
+class BedFrameSpec(_Strict):
+    """The bed's frame: its footprint and the depth of the deck frame under the mattress.
+
+    The frame is the box ``length_m × width_m`` (the footprint) from the clearance under the bed up
+    to the deck, with a castor leg of ``leg_radius_m`` at each corner. Deck height = mattress
+    surface − mattress thickness; clearance under the bed = deck height − ``thickness_m`` (a high-low
+    bed's frame rises with its deck).
+    """
+
+    length_m: _num(0.5, 3.5, "m") = 2.10
+    width_m: _num(0.4, 2.5, "m") = 1.00
+    thickness_m: _num(0.01, 0.8, "m") = 0.11
+    leg_radius_m: _num(0.005, 0.2, "m") = 0.05
+
+
+class MattressSpec(_Strict):
+    """The mattress on the deck, centred on the frame's footprint (sources: data/world/README.md).
+
+    ``compressive_modulus_kPa``: secant compressive modulus of the foam (pressure per unit strain);
+    the mattress gives ``modulus / thickness`` of pressure per metre of local compression, and at
+    most ``max_compression_fraction × thickness`` of compression.
+    """
+
+    length_m: _num(0.5, 3.5, "m") = 2.00
+    width_m: _num(0.3, 2.5, "m") = 0.90
+    thickness_m: _num(0.02, 0.5, "m") = 0.14
+    compressive_modulus_kPa: _num(0.5, 1000.0, "kPa") = 19.0
+    max_compression_fraction: _num(0.05, 0.95) = 0.7
+
+
 class BedSpec(_Strict):
-    """The bed the person lies on at the start (robot frame of the robot's start pose)."""
+    """The bed the person lies on at the start (robot frame of the robot's start pose).
+
+    ``surface_height_m`` is the top of the mattress, where the person lies (the planner's bed
+    height); ``hip_robot_m`` is the patient's place on it. ``position_robot_m`` (the centre of the
+    footprint) and ``yaw_deg`` (the direction of the bed's foot-to-head axis from robot ``+x``)
+    left ``null`` put the bed around the patient as a ward does for a lift from the bedside: the
+    bed's head end the way the patient's head points (``90 · robot.head_side``), the patient's
+    midline ``world.furniture.PATIENT_FROM_EDGE_M`` inside the mattress's edge nearer the robot,
+    the hip ``world.furniture.HIP_FROM_HEAD_END_M`` from the mattress's head end.
+    """
 
     surface_height_m: _num(0.3, 1.0, "m") = 0.60
     hip_robot_m: _vector(2, Range(-5.0, 5.0, "m"), "x, y of the patient's hip on the bed in the robot frame, m") = (0.55, 0.0)
+    position_robot_m: _vector(2, Range(-10.0, 10.0, "m"), "x, y of the centre of the bed's footprint in the robot frame, m") | None = None
+    yaw_deg: _num(-180.0, 180.0, "deg") | None = None
+    frame: BedFrameSpec = Field(default_factory=BedFrameSpec)
+    mattress: MattressSpec = Field(default_factory=MattressSpec)
+
+    @property
+    def deck_height_m(self) -> float:
+        """Top of the frame (bottom of the mattress) above the floor, m."""
+        return self.surface_height_m - self.mattress.thickness_m
+
+    @property
+    def clearance_m(self) -> float:
+        """Free height under the bed's frame, m."""
+        return self.deck_height_m - self.frame.thickness_m
+
+
+CHAIR_PRESETS = ("wheelchair_standard", "armchair")
+"""Shipped chairs (``data/world/chairs/<name>.yaml``, sources in ``data/world/README.md``)."""
+
+
+def chair_preset(name: str) -> dict[str, Any]:
+    """The values of a shipped chair preset (a fresh mapping)."""
+    from importlib import resources
+
+    if name not in CHAIR_PRESETS:
+        raise InputError("chair.preset", name, f"allowed values are {', '.join(CHAIR_PRESETS)}")
+    text = resources.files("transfer_planner").joinpath("data", "world", "chairs", f"{name}.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merged(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+    return out
+
+
+def _with_preset(data: Any) -> Any:
+    """``chair:`` mapping → the named preset's values overridden key by key by the given ones."""
+    if not isinstance(data, dict):
+        return data
+    name = data.get("preset", CHAIR_PRESETS[0])
+    if name not in CHAIR_PRESETS:
+        return data  # the schema names the field and the allowed presets
+    return _merged(chair_preset(name), data)
+
+
+_WHEELCHAIR = chair_preset("wheelchair_standard")
+
+
+class BackrestSpec(_Strict):
+    """Backrest above the seat's rear edge: height above the seat top, recline from vertical, thickness."""
+
+    height_m: _num(0.0, 1.5, "m", low_open=True) = _WHEELCHAIR["backrest"]["height_m"]
+    recline_deg: _num(-10.0, 60.0, "deg") = _WHEELCHAIR["backrest"]["recline_deg"]
+    thickness_m: _num(0.005, 0.5, "m") = _WHEELCHAIR["backrest"]["thickness_m"]
+
+
+class ArmrestsSpec(_Strict):
+    """Two armrests beside the seat, from the backrest forward: top above the seat top, length, width."""
+
+    height_m: _num(0.0, 0.8, "m", low_open=True) = _WHEELCHAIR["armrests"]["height_m"]
+    length_m: _num(0.05, 1.2, "m") = _WHEELCHAIR["armrests"]["length_m"]
+    width_m: _num(0.01, 0.4, "m") = _WHEELCHAIR["armrests"]["width_m"]
+
+
+class FootrestSpec(_Strict):
+    """Footplate ahead of the seat: lowest point above the floor, front edge ahead of the seat's front edge, depth, thickness."""
+
+    clearance_m: _num(0.0, 0.6, "m") = _WHEELCHAIR["footrest"]["clearance_m"]
+    front_m: _num(0.0, 1.0, "m") = _WHEELCHAIR["footrest"]["front_m"]
+    depth_m: _num(0.02, 0.6, "m") = _WHEELCHAIR["footrest"]["depth_m"]
+    thickness_m: _num(0.005, 0.2, "m") = _WHEELCHAIR["footrest"]["thickness_m"]
+
+
+class ChairFootprintSpec(_Strict):
+    """The chair's outline on the floor (a rectangle centred on the seat's midline)."""
+
+    length_m: _num(0.2, 2.5, "m") = _WHEELCHAIR["footprint"]["length_m"]
+    width_m: _num(0.2, 2.0, "m") = _WHEELCHAIR["footprint"]["width_m"]
+    front_m: _num(0.0, 1.5, "m") = _WHEELCHAIR["footprint"]["front_m"]
+
+
+class ChairLegsSpec(_Strict):
+    """Four legs (frame uprights) from the floor to the seat's corners."""
+
+    radius_m: _num(0.003, 0.1, "m") = _WHEELCHAIR["legs"]["radius_m"]
+
+
+class WheelsSpec(_Strict):
+    """Two rear wheels outside the seat, inside the footprint's sides."""
+
+    diameter_m: _num(0.1, 1.0, "m") = _WHEELCHAIR["wheels"]["diameter_m"]
+    width_m: _num(0.005, 0.2, "m") = _WHEELCHAIR["wheels"]["width_m"]
+    axle_behind_front_m: _num(0.0, 1.5, "m") = _WHEELCHAIR["wheels"]["axle_behind_front_m"]
 
 
 class ChairSpec(_Strict):
-    """The wheelchair (or chair) the person is set down on."""
+    """The wheelchair (or chair) the person is set down on.
 
-    seat_height_m: _num(0.3, 1.0, "m") = 0.48
+    ``preset`` names a shipped chair (``CHAIR_PRESETS``); every other key given overrides the
+    preset's value (nested sections key by key; ``armrests: null`` removes them). Chair frame:
+    ``x`` forward (the way the seated person faces), ``y`` to their left, ``z`` up, origin on the
+    floor under the middle of the seat's front edge. ``seat_height_m`` is the top of the seat (cushion)
+    at its front edge, the planner's seat height; ``hip_robot_m`` the hip's place over the seat.
+    ``position_robot_m`` (the chair origin) and ``yaw_deg`` (its ``x`` from robot ``+x``) left
+    ``null``: the chair faces the way the carried person's thighs point (``-90 · robot.head_side``)
+    with the hip ``world.furniture.HIP_FROM_SEAT_BACK_M`` ahead of the backrest on the seat's
+    midline. The transfer does not yet plan around the chair's geometry or use its yaw.
+    """
+
+    preset: Literal["wheelchair_standard", "armchair"] = "wheelchair_standard"
+    seat_height_m: _num(0.3, 1.0, "m") = _WHEELCHAIR["seat_height_m"]
     hip_robot_m: _vector(2, Range(-5.0, 5.0, "m"), "x, y of the patient's hip on the seat in the robot frame, m") = (0.55, -1.6)
+    position_robot_m: _vector(2, Range(-10.0, 10.0, "m"), "x, y of the chair origin (floor under the seat's front edge) in the robot frame, m") | None = None
+    yaw_deg: _num(-180.0, 180.0, "deg") | None = None
+    seat_depth_m: _num(0.2, 1.0, "m") = _WHEELCHAIR["seat_depth_m"]
+    seat_width_m: _num(0.25, 1.2, "m") = _WHEELCHAIR["seat_width_m"]
+    seat_thickness_m: _num(0.01, 0.5, "m") = _WHEELCHAIR["seat_thickness_m"]
+    backrest: BackrestSpec = Field(default_factory=BackrestSpec)
+    armrests: ArmrestsSpec | None = Field(default_factory=ArmrestsSpec)
+    footrest: FootrestSpec | None = Field(default_factory=FootrestSpec)
+    footprint: ChairFootprintSpec = Field(default_factory=ChairFootprintSpec)
+    legs: ChairLegsSpec = Field(default_factory=ChairLegsSpec)
+    wheels: WheelsSpec | None = Field(default_factory=WheelsSpec)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data: Any) -> Any:
+        return _with_preset(data)
 
 
 _ALPHA, _HIP, _KNEE, _NECK = (Range(-10.0, 100.0, "deg"), Range(-30.0, 120.0, "deg"), Range(0.0, 135.0, "deg"), Range(-60.0, 50.0, "deg"))
@@ -510,6 +679,9 @@ class Scenario(_Strict):
                 _existing_file("robot.urdf", r.urdf, ".urdf")
         if _path_like(self.patient.table, ".csv"):
             _existing_file("patient.table", self.patient.table, ".csv")
+        from transfer_planner.world.furniture import check_world
+
+        check_world(self)
         return self
 
 
