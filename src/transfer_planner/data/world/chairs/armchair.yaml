@@ -11,7 +11,7 @@ backrest:
   thickness_m: 0.12          # upholstered back (assumption)
 armrests:
   height_m: 0.22             # above the seat (assumption; see README)
-  length_m: 0.55             # full-length arms (assumption)
+  length_m: 0.50             # full-length arms, ending 2 cm behind the seat front (assumption)
   width_m: 0.10              # upholstered arms (assumption)
 footrest: null
 footprint:
