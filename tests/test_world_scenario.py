@@ -116,7 +116,11 @@ BAD_WORLDS = {
     "chair inside the bed": ({"chair": {"hip_robot_m": [0.55, -0.3]}}, "chair.position_robot_m", ("chair footprint", "bed footprint", "overlaps")),
     "chair placed onto the bed": ({"chair": {"position_robot_m": [0.9, 0.2], "yaw_deg": 0.0, "hip_robot_m": [0.7, 0.2]}},
                                   "chair.position_robot_m", ("overlaps",)),
-    "base under a low bed": ({"bed": {"frame": {"thickness_m": 0.2}}}, "bed.frame.thickness_m", ("robot base", "clearance")),
+    "base under a low bed": ({"bed": {"frame": {"thickness_m": 0.2}, "position_robot_m": [0.75, -0.05]}}, "bed.frame.thickness_m",
+                             ("robot base", "clearance")),
+    "base against a castor": ({"bed": {"position_robot_m": [0.75, -0.9], "hip_robot_m": [0.55, -0.2]},
+                               "chair": {"hip_robot_m": [0.55, -2.8]}}, "bed.position_robot_m",
+                              ("castor",)),
     "patient off the mattress": ({"bed": {"hip_robot_m": [0.55, 0.0], "position_robot_m": [1.6, 0.0]}}, "bed.hip_robot_m", ("mattress",)),
     "hip not over the seat": ({"chair": {"position_robot_m": [0.55, -2.4]}}, "chair.hip_robot_m", ("seat",)),
     "mattress larger than the frame": ({"bed": {"mattress": {"width_m": 1.2}}}, "bed.mattress", ("frame",)),
@@ -154,3 +158,15 @@ def test_every_shipped_scenario_has_a_consistent_world():
         s = Scenario.from_yaml(path)
         assert furniture.mattress_footprint(s).contains(s.bed.hip_robot_m), path.name
         assert overlap_depth_m(furniture.bed_footprint(s), furniture.chair_footprint(s)) < 0.0, path.name
+
+
+def test_a_low_bed_is_placed_beside_the_base():
+    # Derived placement: where the base's box (0.32 m) cannot reach under the frame (0.45 m bed:
+    # 0.20 m clearance), the frame's edge stands at the base's front (x = 0.40 m); the hip stays
+    # on the mattress, 0.10 m inside its edge.
+    s = Scenario.from_mapping({"bed": {"surface_height_m": 0.45}})
+    assert s.bed.clearance_m < base_box(None).top_m
+    bed = furniture.bed_footprint(s)
+    assert bed.corners()[:, 0].min() == pytest.approx(0.40)
+    assert overlap_depth_m(bed, base_box(None).footprint()) == pytest.approx(0.0, abs=1e-12)
+    assert 0.55 - furniture.mattress_footprint(s).corners()[:, 0].min() == pytest.approx(0.10)

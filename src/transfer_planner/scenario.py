@@ -228,7 +228,8 @@ class BedSpec(_Strict):
     left ``null`` put the bed around the patient as a ward does for a lift from the bedside: the
     bed's head end the way the patient's head points (``90 · robot.head_side``), the patient's
     midline ``world.furniture.PATIENT_FROM_EDGE_M`` inside the mattress's edge nearer the robot,
-    the hip ``world.furniture.HIP_FROM_HEAD_END_M`` from the mattress's head end.
+    the hip ``world.furniture.HIP_FROM_HEAD_END_M`` from the mattress's head end — or, where the
+    robot base's box is higher than the clearance under the bed, beside the base.
     """
 
     surface_height_m: _num(0.3, 1.0, "m") = 0.60

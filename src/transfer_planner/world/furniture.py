@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -43,6 +44,9 @@ HIP_FROM_SEAT_BACK_M = 0.12
 """Derived chair placement: the seated hip joint centre lies this far ahead of the seat's rear edge
 (the backrest): half the ANSUR II male mean buttock depth, 0.246 m (data/world/body_regressions.csv).
 Assumption."""
+
+TOUCH_TOLERANCE_M = 1e-9
+"""Footprints that overlap by no more than this touch (round-off), m."""
 
 FLOOR_HALF_EXTENT_M = 20.0
 """Half side of the floor slab, m (it only has to be larger than any room)."""
@@ -112,7 +116,10 @@ def bed_yaw_rad(scenario) -> float:
 
 
 def bed_center_m(scenario) -> np.ndarray:
-    """Centre of the bed's footprint ``(x, y)``, m (given, or derived around the patient's hip)."""
+    """Centre of the bed's footprint ``(x, y)``, m: given, or derived around the patient's hip — the
+    midline ``PATIENT_FROM_EDGE_M`` inside the mattress edge nearer the robot, the hip
+    ``HIP_FROM_HEAD_END_M`` from the head end — and, where the robot base's box is higher than the
+    clearance under the bed, moved away until the frame's edge meets the base's front."""
     bed = scenario.bed
     if bed.position_robot_m is not None:
         return np.asarray(bed.position_robot_m, float)
@@ -123,7 +130,18 @@ def bed_center_m(scenario) -> np.ndarray:
     if float(side @ hip) < 0.0 or (abs(float(side @ hip)) < 1e-12 and side[0] < 0.0):
         side = -side  # across the bed, away from the robot (at the origin)
     m = bed.mattress
-    return hip + side * (0.5 * m.width_m - PATIENT_FROM_EDGE_M) - along * (0.5 * m.length_m - HIP_FROM_HEAD_END_M)
+    center = hip + side * (0.5 * m.width_m - PATIENT_FROM_EDGE_M) - along * (0.5 * m.length_m - HIP_FROM_HEAD_END_M)
+    box = None if scenario.robot is None else base_box(scenario.robot.urdf)
+    if box is not None and bed.clearance_m < box.top_m:
+        # the base cannot reach under this bed: stand the bed beside it (frame edge at the base's front)
+        base_corners = box.footprint().corners()
+        reach = float(np.max(base_corners @ side))
+        near_edge = float(center @ side) - 0.5 * bed.frame.width_m
+        ends = (float(center @ along) - 0.5 * bed.frame.length_m, float(center @ along) + 0.5 * bed.frame.length_m)
+        lengthwise = base_corners @ along
+        if reach > near_edge and lengthwise.max() > ends[0] and lengthwise.min() < ends[1]:
+            center = center + side * (reach - near_edge)
+    return center
 
 
 def bed_pose(scenario) -> Pose:
@@ -283,6 +301,7 @@ class BaseBox:
         return Footprint("robot base", (self.center_m[0], self.center_m[1]), (self.half_m[0], self.half_m[1]), 0.0)
 
 
+@lru_cache(maxsize=16)
 def base_box(urdf: str | None) -> BaseBox | None:
     """The ``base_link`` collision box of a robot (``robot.urdf``: ``None``, a shipped name or a path).
 
@@ -343,7 +362,7 @@ def check_world(scenario) -> None:
         raise InputError("chair.hip_robot_m", list(chair.hip_robot_m), f"the patient's hip must lie over the seat ({seat.text()})")
     bed_fp, chair_fp = bed_footprint(scenario), chair_footprint(scenario)
     depth = overlap_depth_m(bed_fp, chair_fp)
-    if depth > 0.0:
+    if depth > TOUCH_TOLERANCE_M:
         raise InputError("chair.position_robot_m", _xy(chair_origin_m(scenario)),
                          f"the {chair_fp.text()} overlaps the {bed_fp.text()} by {depth:.3g} m; move the chair or the bed")
     if scenario.robot is not None:
@@ -356,11 +375,11 @@ def _check_base(scenario, bed_fp: Footprint, chair_fp: Footprint) -> None:
         return
     base = box.footprint()
     into_chair = overlap_depth_m(base, chair_fp)
-    if into_chair > 0.0:
+    if into_chair > TOUCH_TOLERANCE_M:
         raise InputError("chair.position_robot_m", _xy(chair_origin_m(scenario)),
                          f"the robot base's box at its start pose ({base.text()}) reaches {into_chair:.3g} m into the {chair_fp.text()}")
     into_bed = overlap_depth_m(base, bed_fp)
-    if into_bed <= 0.0:
+    if into_bed <= TOUCH_TOLERANCE_M:
         return
     bed = scenario.bed
     if bed.clearance_m < box.top_m:
