@@ -108,6 +108,10 @@ def test_default_ward_placement():
     # head_side -1 mirrors both
     m = Scenario.from_mapping({"robot": {"head_side": -1}, "chair": {"hip_robot_m": [0.55, 1.6]}})
     assert furniture.bed_yaw_rad(m) == pytest.approx(-np.pi / 2) and furniture.chair_yaw_rad(m) == pytest.approx(np.pi / 2)
+    # the head turned without moving the chair: the chair now stands past the head end, back to the bed
+    h = Scenario.from_mapping({"robot": {"head_side": -1}})
+    assert furniture.chair_yaw_rad(h) == pytest.approx(-np.pi / 2)
+    assert overlap_depth_m(furniture.bed_footprint(h), furniture.chair_footprint(h)) < 0.0
 
 
 # ---- refusals: one line, exit 2, nothing written --------------------------------------------

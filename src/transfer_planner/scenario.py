@@ -340,9 +340,10 @@ class ChairSpec(_Strict):
     floor under the middle of the seat's front edge. ``seat_height_m`` is the top of the seat (cushion)
     at its front edge, the planner's seat height; ``hip_robot_m`` the hip's place over the seat.
     ``position_robot_m`` (the chair origin) and ``yaw_deg`` (its ``x`` from robot ``+x``) left
-    ``null``: the chair faces the way the carried person's thighs point (``-90 · robot.head_side``)
-    with the hip ``world.furniture.HIP_FROM_SEAT_BACK_M`` ahead of the backrest on the seat's
-    midline. The transfer does not yet plan around the chair's geometry or use its yaw.
+    ``null``: the chair stands with its back to the bed, facing along the bed's axis away from it
+    (past the foot end: the way the carried person's thighs point), with the hip
+    ``world.furniture.HIP_FROM_SEAT_BACK_M`` ahead of the backrest on the seat's midline. The
+    transfer does not yet plan around the chair's geometry or use its yaw.
     """
 
     preset: Literal["wheelchair_standard", "armchair"] = "wheelchair_standard"

@@ -151,9 +151,17 @@ def bed_pose(scenario) -> Pose:
 
 
 def chair_yaw_rad(scenario) -> float:
-    """Heading of the chair's forward axis, rad (``null``: the way the carried person's thighs point)."""
+    """Heading of the chair's forward axis, rad: given, or (``null``) with its back to the bed — facing
+    along the bed's axis away from the bed's centre (the default chair past the foot end then faces the
+    way the carried person's thighs point)."""
     yaw = scenario.chair.yaw_deg
-    return math.radians(-90.0 * _head_side(scenario) if yaw is None else yaw)
+    if yaw is not None:
+        return math.radians(yaw)
+    b = bed_yaw_rad(scenario)
+    along = np.array([math.cos(b), math.sin(b)])
+    ahead = float((np.asarray(scenario.chair.hip_robot_m, float) - bed_center_m(scenario)) @ along)
+    sign = math.copysign(1.0, ahead) if abs(ahead) > 1e-12 else -1.0
+    return math.atan2(sign * along[1], sign * along[0])
 
 
 def chair_origin_m(scenario) -> np.ndarray:
