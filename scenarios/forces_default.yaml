@@ -8,12 +8,28 @@ patient:
   age_group: young        # young (18-25), middle (55-65), senior (>65): strength data
   table: de_leva          # de_leva | zatsiorsky | shan_bohn_chinese | path/to/table.csv
   mode: cooperative       # holds the posture with their own hip muscles
-bed:
-  surface_height_m: 0.60
-  hip_robot_m: [0.55, 0.0]        # patient hip (x, y) on the bed, robot frame
-chair:
-  seat_height_m: 0.48
-  hip_robot_m: [0.55, -1.6]       # patient hip (x, y) on the seat, robot frame: past the foot end of the bed
+bed:                              # a hospital bed; the floor is z = 0 (the transfer does not yet plan around the furniture)
+  surface_height_m: 0.60          # top of the mattress, where the person lies
+  hip_robot_m: [0.55, 0.0]        # patient hip (x, y) on the mattress, robot frame
+  position_robot_m: null          # centre of the footprint; null = around the patient (midline 0.25 m inside the near edge)
+  yaw_deg: null                   # foot-to-head axis from robot +x; null = the way the head points (90 x head_side)
+  frame: {length_m: 2.10, width_m: 1.00, thickness_m: 0.11, leg_radius_m: 0.05}   # clearance under it: 0.60 - 0.14 - 0.11 = 0.35 m
+  mattress: {length_m: 2.00, width_m: 0.90, thickness_m: 0.14, compressive_modulus_kPa: 19.0, max_compression_fraction: 0.7}
+chair:                            # a standard manual wheelchair past the foot end of the bed, its back to the bed
+  preset: wheelchair_standard     # wheelchair_standard | armchair; every key below overrides the preset
+  seat_height_m: 0.48             # top of the seat at its front edge
+  hip_robot_m: [0.55, -1.6]       # patient hip (x, y) on the seat, robot frame
+  position_robot_m: null          # floor under the seat's front edge; null = the hip 0.12 m ahead of the backrest
+  yaw_deg: null                   # the way the seated person faces; null = back to the bed
+  seat_depth_m: 0.41
+  seat_width_m: 0.46
+  seat_thickness_m: 0.05
+  backrest: {height_m: 0.41, recline_deg: 8.0, thickness_m: 0.03}
+  armrests: {height_m: 0.28, length_m: 0.30, width_m: 0.05}      # null: none
+  footrest: {clearance_m: 0.05, front_m: 0.40, depth_m: 0.15, thickness_m: 0.02}
+  footprint: {length_m: 1.065, width_m: 0.66, front_m: 0.40}
+  legs: {radius_m: 0.0125}
+  wheels: {diameter_m: 0.61, width_m: 0.03, axle_behind_front_m: 0.36}
 start_posture_deg: {alpha: 0.0, theta_h: 0.0, theta_k: 0.0, theta_n: 0.0}   # lying on the bed
 carry_posture_deg:                # allowed carry posture, [low, high]
   alpha: [15.0, 60.0]             # trunk inclination, 0 = lying flat, 90 = upright
