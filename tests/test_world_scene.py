@@ -105,6 +105,8 @@ def test_lying_start_floats_above_the_mattress_and_rests_when_lowered():
     # (the thighs lowest, e_t = 0.048 H below the hip line); resting, the hip is at 0.684 m.
     case = prepare_case(Scenario().check())
     scene = build_scene(case)
+    # the pads are the case's robot's pad links
+    assert scene.intended_when(f"robot.{case.robot.pads['left'].frame}", "person.chest") == ("loaded",)
     q = np.array([0.0, 0.824, 0.0, math.pi, math.pi, 0.0])
     r = scene.rest_on_mattress(q)
     e_t = case.human.surfaces.e_thigh_m

@@ -38,7 +38,9 @@ import csv
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from collections.abc import Mapping
 from importlib import resources
+from types import MappingProxyType
 
 import numpy as np
 
@@ -109,7 +111,7 @@ class BodyDimensions:
     sex: str
     height_m: float
     mass_kg: float
-    values_m: dict
+    values_m: Mapping[str, float]
 
     def __getitem__(self, measure: str) -> float:
         return self.values_m[measure]
@@ -128,7 +130,7 @@ def body_dimensions(sex: str, height_m: float, mass_kg: float) -> BodyDimensions
     bad = [m for m, v in values.items() if not (math.isfinite(v) and v > 0.0)]
     if bad:
         raise InputError("patient", f"{sex}, {height_m:g} m, {mass_kg:g} kg", f"body regressions give no positive {bad[0]}")
-    return BodyDimensions(sex, float(height_m), float(mass_kg), values)
+    return BodyDimensions(sex, float(height_m), float(mass_kg), MappingProxyType(values))
 
 
 # --------------------------------------------------------------------------------------------
@@ -324,7 +326,7 @@ class RestingPlacement:
 
     z_hip_m: float
     float_m: float
-    gaps_m: dict
+    gaps_m: Mapping[str, float]
     touching: tuple[str, ...]
 
 
@@ -337,4 +339,5 @@ def rest_on_surface(human: HumanModel, q, plane: PatientPlane, surface_z_m: floa
     low = min(lows.values())
     float_m = low - float(surface_z_m)
     gaps = {name: v - low for name, v in lows.items()}
-    return RestingPlacement(float(q[1] - float_m), float(float_m), gaps, tuple(n for n, g in gaps.items() if g <= tolerance_m))
+    touching = tuple(n for n, g in gaps.items() if g <= tolerance_m)
+    return RestingPlacement(float(q[1] - float_m), float(float_m), MappingProxyType(gaps), touching)
