@@ -229,7 +229,7 @@ def test_the_file_records_what_it_was_planned_for(planned):
 
 
 OTHER = {  # another scenario: the change, the field named, the file's value, the scenario's
-    "chair moved 1.4 m": ({"chair": {"hip_robot_m": [0.55, -0.2]}}, "chair.hip_robot_m", "[0.55, -1.6]", "[0.55, -0.2]"),
+    "chair moved 1.4 m": ({"chair": {"hip_robot_m": [0.55, -3.0]}}, "chair.hip_robot_m", "[0.55, -1.6]", "[0.55, -3.0]"),
     "small patient": ({"patient": {"height_m": 1.2, "mass_kg": 25.0}}, "patient.height_m", "1.75", "1.2"),
     "seat raised": ({"chair": {"seat_height_m": 0.75}}, "chair.seat_height_m", "0.48", "0.75"),
     "bed raised": ({"bed": {"surface_height_m": 0.9}}, "bed.surface_height_m", "0.6", "0.9"),
@@ -284,7 +284,7 @@ def test_with_matching_metadata_the_physics_names_the_mismatch(planned, tmp_path
     seat_gap = plan["trajectory"]["geometry"]["seat_gap_m"]  # how far above seat + clearance the set-down ends
     clearance = 0.02  # PlanProblem.bed_clearance_m: the pads are inserted at bed + clearance
     cases = {
-        "chair moved 1.4 m": ({"chair.hip_robot_m": [0.55, -0.2]}, "placement/seat_hip", 1.4),
+        "chair moved 1.4 m": ({"chair.hip_robot_m": [0.55, -3.0]}, "placement/seat_hip", 1.4),
         "small patient": ({"patient.height_m": 1.2, "patient.mass_kg": 25.0}, "contact/back/bounds", plan["contacts"]["d_back_m"]),
         "seat raised": ({"chair.seat_height_m": 0.75}, "placement/seat_depth", 0.75 - (0.48 + clearance + seat_gap)),
         "bed raised": ({"bed.surface_height_m": 0.9}, "placement/bed_depth", 0.9 - (0.6 + clearance)),
