@@ -1,0 +1,122 @@
+"""MuJoCo replay of the default transfer (issue 15, "An independent physics replay"): the numbers.
+
+    PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/bench_replay.py [--rate-hz 50] [--timestep 1e-3]
+
+The model is ``tests/mujoco_replay.py`` (its docstring: pads driven kinematically by the package's
+forward kinematics, the person a free 4-link body with the package's links, soft mattress and
+seat). Prints, for the cooperative patient (the planner's joint moments, knee/neck servo), the
+position-servo patient and the passive patient (Riener & Edrich hip):
+
+* pad loads vs the planner per carried segment, each replayed from rest at the planned state at
+  its start (max over the segment's control samples of |F_replay − F_plan| / |F_plan|, per pad,
+  and its normal / tangential parts), plus the carry replayed continuously from the lift-off;
+* the start: the person released in the planner's lying pose, where they come to rest (hip drop,
+  mattress sag and effective stiffness, contacts);
+* the end: release height, the end pose against the planned seat place, the contact census;
+* the replay's wall time against the simulated time (real-time factor) and, as the baseline in
+  the same run, MuJoCo's bare ``mj_step`` loop over the same number of steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+import mujoco  # noqa: E402
+
+import mujoco_replay as mr  # noqa: E402
+
+CARRIED = ("lift_off", "hold", "posture_adjustment", "base_travel", "set_down")
+
+
+def _errors_line(e: dict) -> str:
+    return "  ".join(f"{r}: {d['vector']:.3f} (N {d['normal']:.3f}, f {d['tangential']:.3f})" for r, d in e.items())
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate-hz", type=float, default=50.0)
+    ap.add_argument("--timestep", type=float, default=1e-3)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    planned = mr.plan_transfer(rate_Hz=args.rate_hz)
+    print(f"plan + transfer: {time.perf_counter() - t0:.1f} s; segments: "
+          + ", ".join(f"{s.name} {s.t_start_s:.2f}-{s.t_end_s:.2f}" for s in planned.trajectory.segments))
+    loads = mr.planner_loads(planned)
+    for patient in ("cooperative", "servo", "passive"):
+        st = mr.ReplaySettings(patient=patient, timestep_s=args.timestep, record_every=1, after_s=0.0)
+        print(f"\n== {patient} patient")
+        for name in CARRIED:
+            seg = planned.segment(name)
+            rep = mr.replay(planned, seg.t_start_s, seg.t_end_s, st, loads=loads)
+            e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
+            print(f"  {name:20s} from rest at its start: {_errors_line(e)}")
+        seg0, seg1 = planned.segment("lift_off"), planned.segment("base_travel")
+        rep = mr.replay(planned, seg0.t_start_s, seg1.t_end_s, st, loads=loads)
+        for name in mr.CARRY_SEGMENTS:
+            e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
+            print(f"  {name:20s} continuous from lift-off: {_errors_line(e)}")
+        A = rep.arrays()
+        on = A["phase"] == "replay"
+        ang_plan = mr.posture_angles(np.array([planned.trajectory.q[min(int(round(t * planned.trajectory.rate_Hz)),
+                                                                          planned.trajectory.n - 1), planned.trajectory.layout.human]
+                                               for t in A["t_s"][on]]))
+        dev = np.degrees(np.max(np.abs(A["angles"][on] - ang_plan), axis=0))
+        print(f"  posture deviation from the plan, lift-off..base travel: hip {dev[0]:.1f}, knee {dev[1]:.1f}, neck {dev[2]:.1f} deg")
+        und = mr.undeclared_contacts(rep)
+        print(f"  undeclared contacts lift-off..base travel: {und or 'none'}")
+        end = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep))
+        print(f"  release: lowest body surface {end.release_gap_m:.3f} m above the seat, hip {end.release_hip_above_seat_m:.3f} m "
+              f"above the seat")
+        print(f"  end (+{mr.ReplaySettings().after_s:g} s): hip offset from the planned seat place (x, y, z) "
+              f"{np.round(end.hip_offset_m, 3).tolist()} m (|.| {np.linalg.norm(end.hip_offset_m):.3f}); trunk alpha "
+              f"{math.degrees(end.alpha_rad):.1f} deg; hip/knee/neck {np.round(np.degrees(end.angles_rad), 1).tolist()} deg; "
+              f"hip speed {end.max_speed_m_s:.3f} m/s")
+        print(f"  touching at the end: {', '.join(end.touching) or 'nothing'}")
+        print(f"  undeclared contacts lift-off..end: {end.undeclared or 'none'}")
+        with_back = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep, backrest=True))
+        print(f"  with the backrest: undeclared {with_back.undeclared or 'none'}; end hip offset "
+              f"{np.round(with_back.hip_offset_m, 3).tolist()} m")
+        drag = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep, pad_axial="planned"))
+        print(f"  pads sliding along their axes as planned: undeclared {drag.undeclared or 'none'}; end hip offset "
+              f"{np.round(drag.hip_offset_m, 3).tolist()} m")
+        if patient == "cooperative":
+            start, rested = mr.rest_on_mattress(planned, mr.ReplaySettings(timestep_s=args.timestep))
+            ap = mr.approach_from_rest(planned, rested, mr.ReplaySettings(timestep_s=args.timestep))
+            print(f"\n  start: planned lying pose {start.planned_gap_m:.3f} m above the mattress; the hip drops "
+                  f"{start.hip_drop_m:.3f} m to rest; mattress sag {start.sag_m * 1e3:.1f} mm, effective stiffness "
+                  f"{start.stiffness_N_m / 1e3:.1f} kN/m; support {start.support_N:.1f} N of {start.weight_N:.1f} N; "
+                  f"hip speed {start.max_speed_m_s:.4f} m/s; trunk alpha {math.degrees(start.alpha_rad):.1f} deg; "
+                  f"touching: {', '.join(start.contacts)}")
+            print(f"  approach + insertion from that rest: the robot moves the hip up to {ap['hip_displacement_m']:.3f} m; "
+                  f"undeclared contacts {ap['undeclared'] or 'none'}")
+    # wall time: the full replay lift-off .. retreat + after_s against bare mj_step on the same model
+    st = mr.ReplaySettings(timestep_s=args.timestep)
+    t_a, t_b = planned.segment("lift_off").t_start_s, planned.segment("retreat").t_end_s
+    w0 = time.perf_counter()
+    rep = mr.replay(planned, t_a, t_b, st, loads=loads)
+    wall = time.perf_counter() - w0
+    n_steps = int(round((t_b - t_a + st.settle_s + st.after_s) / st.timestep_s))
+    sc = mr.build_scene(planned, st)
+    tr = planned.trajectory
+    i0 = int(round(t_a * tr.rate_Hz))
+    mr.set_person(sc, tr.q[i0, tr.layout.human])
+    w1 = time.perf_counter()
+    mujoco.mj_step(sc.m, sc.d, nstep=n_steps)
+    bare = time.perf_counter() - w1
+    sim = n_steps * st.timestep_s
+    print(f"\nwall time: replay {wall:.2f} s for {sim:.2f} s simulated ({n_steps} steps of {st.timestep_s * 1e3:g} ms; "
+          f"real-time factor {sim / wall:.1f}); bare mj_step loop {bare:.2f} s; replay / bare = {wall / bare:.1f} "
+          f"(the difference is the Python driving: pad poses, joint torques, contact readout)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,218 @@
+"""Independent physics replay of the default transfer in MuJoCo (issue 15, "Must show").
+
+The model is built by ``tests/mujoco_replay.py`` (design, sign mapping and every choice in its
+docstring; the planar conventions are those of ``tests/mujoco_person.py``): the two forearm pads
+driven kinematically along the planned ``TransferTrajectory`` (poses from the package's forward
+kinematics), the person a free 3D four-link body with the package's link inertials and its
+contact surfaces at the mechanics' offsets ``e_b``, ``e_t``, a soft mattress at
+``bed.surface_height_m`` and a soft seat at ``chair.seat_height_m``. The default scenario is planned
+in-process (``cli.plan``'s pipeline, one IPOPT start) at 50 Hz; MuJoCo steps 1 ms.
+
+What holds today, asserted:
+
+* the model is the package's person (mass, COM) and the pads touch the contact surfaces at the
+  planned pose (distance 0);
+* pad loads during the hold and the base travel, each replayed from rest at its planned start,
+  are within ``LOAD_TOL`` of the planner's (cooperative patient: the planner's joint moments);
+* released in the planner's lying pose, the person falls by the planned float plus the
+  mattress's sag and comes to rest on the mattress, carried by it alone.
+
+What does not hold today, as strict xfails (they fail loudly once fixed — switch them on then):
+
+* ``check_carry_loads("posture_adjustment")``: replayed from rest at its start, the tangential
+  loads leave the planner's (> 10 % of ``|F|`` from 6.84 s, 0.44 s in) while the normal loads
+  still agree; the squeeze between the pads grows to ~110 N and the back pad reaches the friction
+  cone (``|f| = mu N``) at 7.36 s; the hip flexion leaves the plan (0.3° at 6.8 s, 3.7° at 7.3 s)
+  while the contacts stick (slip < 0.5 mm/s) and the pads are exactly at the planner's support
+  targets (``pad_source="targets"`` gives the same numbers). The dead point (``dM_h/ds = 0``)
+  comes later, at 8.08 s (``test_the_posture_adjustment_crosses_the_dead_point``). The cause is
+  not isolated yet; hip stiffness makes it worse (a stiff hip servo turns millimetres into
+  ~100 N of squeeze: ``test_the_load_check_has_teeth``).
+* ``check_ends_seated``: the set-down releases the person in the carry posture above the seat.
+
+Tolerances:
+
+* ``LOAD_TOL = 0.10`` of ``|F_plan|`` per pad: the issue's figure. The replay's loads are averaged
+  over each 20 ms control period (``control_period_means``: what the planner's samples stand for;
+  it removes MuJoCo's single-step capsule–box contact drop-outs). Contributions measured within it:
+  pad-path deviation from the rigid motion (≤ 4.3 mm, the transfer's ``pad_tolerance_m``), contact
+  compliance (~0.2 mm), the person's dynamics (the planner's loads are dynamic in the plane).
+* geometry: the pads touch the surfaces within 1e-6 m (the IK residual is ≤ 1e-9 m; the FK is
+  the package's own).
+* start: the hip's drop equals the planned float plus the measured sag within 5 mm (the trunk
+  box's posterior face is flat on a flat mattress; the head and shank capsules also sink);
+  the mattress carries the weight within 0.1 % (at rest: the hip moves < 1 mm/s; measured 2e-7 m/s and 1e-6 of the weight).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import mujoco_replay as mr
+from transfer_planner.conventions import G
+from transfer_planner.human.mechanics import load_family
+
+LOAD_TOL = 0.10
+
+
+@pytest.fixture(scope="module")
+def planned():
+    return mr.plan_transfer(rate_Hz=50.0)
+
+
+@pytest.fixture(scope="module")
+def loads(planned):
+    return mr.planner_loads(planned)
+
+
+def carry_errors(planned, segment: str, settings=None, loads=None) -> dict:
+    """Replay ``segment`` from rest at its planned start; per pad the largest relative load errors."""
+    st = settings or mr.ReplaySettings(record_every=1, after_s=0.0)
+    seg = planned.segment(segment)
+    rep = mr.replay(planned, seg.t_start_s, seg.t_end_s, st, loads=loads)
+    means = mr.control_period_means(rep, planned, (segment,))
+    assert means["t_s"].size >= 10, "too few control samples compared"
+    return mr.relative_errors(means)
+
+
+def check_carry_loads(planned, segment: str, loads=None) -> dict:
+    errors = carry_errors(planned, segment, loads=loads)
+    for region, e in errors.items():
+        assert e["vector"] <= LOAD_TOL, f"{segment}: {region} pad load off the planner's by {e['vector']:.3f} of |F|: {errors}"
+    return errors
+
+
+def check_ends_seated(end: "mr.EndState") -> None:
+    """Issue 15's end state: pelvis within 3 cm of the planned place, trunk near upright against the
+    backrest (alpha >= 60 deg), at rest, no undeclared contact. Switch the xfail off once the
+    set-down is replanned."""
+    assert np.linalg.norm(end.hip_offset_m) <= 0.03, f"pelvis {np.round(end.hip_offset_m, 3)} m from the planned place"
+    assert math.degrees(end.alpha_rad) >= 60.0, f"trunk alpha {math.degrees(end.alpha_rad):.1f} deg"
+    assert end.max_speed_m_s < 0.01
+    assert not end.undeclared, end.undeclared
+
+
+def test_the_replayed_person_is_the_package_person(planned):
+    tr = planned.trajectory
+    sc = mr.build_scene(planned)
+    i = int(round(planned.segment("base_travel").t_start_s * tr.rate_Hz))
+    qh = tr.q[i, tr.layout.human]
+    mr.set_person(sc, qh, tr.plane_offset_m[i])
+    mujoco.mj_forward(sc.m, sc.d)
+    hm = planned.human.human
+    assert sc.m.body_subtreemass[sc.bid["trunk"]] == pytest.approx(hm.total_mass_kg, rel=1e-12)
+    # whole-body COM from the package's link geometry, in the world
+    x, z, p3, p1, p2, p4 = qh
+    u = {k: np.array([math.cos(a), math.sin(a)]) for k, a in ((1, p1), (2, p2), (3, p3), (4, p4))}
+    hip = np.array([x, z])
+    parts = [(hm.thigh.mass_kg, hip + hm.thigh.com_m * u[1]),
+             (hm.shank.mass_kg, hip + hm.thigh.length_m * u[1] + hm.shank.com_m * u[2]),
+             (hm.upper_body.mass_kg, hip + hm.upper_body.com_m * u[3]),
+             (hm.head.mass_kg, hip + hm.upper_body.length_m * u[3] + hm.head.com_m * u[4])]
+    com = sum(m * c for m, c in parts) / hm.total_mass_kg
+    want = planned.placement.to_world(com[0], com[1]) + tr.plane_offset_m[i]
+    np.testing.assert_allclose(sc.d.subtree_com[sc.bid["trunk"]], want, atol=1e-9)
+    # joint angles read back are the package's posture angles
+    got = [sc.d.qpos[sc.jq[j]] for j in mr.JOINTS]
+    np.testing.assert_allclose(got, mr.posture_angles(qh), atol=1e-12)
+
+
+@pytest.mark.parametrize("segment", ["lift_off", "hold", "posture_adjustment", "base_travel", "set_down"])
+def test_the_pads_touch_the_contact_surfaces_at_the_planned_pose(planned, segment):
+    tr = planned.trajectory
+    seg = planned.segment(segment)
+    i = int(round(seg.t_start_s * tr.rate_Hz))
+    sc = mr.build_scene(planned)
+    mr.set_person(sc, tr.q[i, tr.layout.human], tr.plane_offset_m[i])
+    drive = mr.make_drive(planned, seg.t_start_s, seg.t_start_s + 0.01, 1e-3)
+    mr._set_pads(sc, drive, 0)
+    mujoco.mj_forward(sc.m, sc.d)
+    ft = np.zeros(6)
+    pl = planned.placement
+    for side, geom in ((pl.back_side, "back"), (pl.thigh_side, "thigh")):
+        dist = mujoco.mj_geomDistance(sc.m, sc.d, sc.gid[f"pad_{side}"], sc.gid[geom], 1.0, ft)
+        assert abs(dist) <= 1e-6, f"pad_{side} <-> {geom}: {dist} m"
+
+
+@pytest.mark.parametrize("segment", ["hold", "base_travel"])
+def test_pad_loads_follow_the_planner_in_the_carry(planned, loads, segment):
+    errors = check_carry_loads(planned, segment, loads)
+    print(f"\n{segment}: {errors}")
+
+
+@pytest.mark.parametrize("patient, segment", [("servo", "lift_off"), ("passive", "hold")])
+def test_the_load_check_has_teeth(planned, loads, patient, segment):
+    """A patient who does not produce the planner's hip moment is far off: a stiff position servo
+    through the lift-off (the squeeze is then the servo's), the passive hip at rest."""
+    st = mr.ReplaySettings(patient=patient, record_every=1, after_s=0.0)
+    errors = carry_errors(planned, segment, st, loads)
+    print(f"\n{patient} {segment}: {errors}")
+    assert max(e["vector"] for e in errors.values()) > 2 * LOAD_TOL, errors
+
+
+@pytest.mark.xfail(strict=True, reason="measured: from 0.44 s into the posture adjustment the squeeze between the pads "
+                                      "grows (tangential error > 10 %), the back pad reaches the friction cone; cause not "
+                                      "isolated (see the module docstring)")
+def test_pad_loads_follow_the_planner_in_the_posture_adjustment(planned, loads):
+    check_carry_loads(planned, "posture_adjustment", loads)
+
+
+def test_the_posture_adjustment_crosses_the_dead_point(planned):
+    """Why the posture adjustment is off: ``dM_h/ds`` (hip moment per N of squeeze) changes sign."""
+    tr, human = planned.trajectory, planned.human
+    seg = planned.segment("posture_adjustment")
+    m = (tr.t_s >= seg.t_start_s) & (tr.t_s <= seg.t_end_s)
+    hb = tr.layout.human
+    fam = load_family(human.human, tr.q[m][:, hb], tr.qd[m][:, hb], tr.qdd[m][:, hb], human.d_back_m, human.d_thigh_m)
+    k = np.asarray(fam.direction.M_hip, float)
+    assert k.min() < 0.0 < k.max()
+    print(f"\ndM_h/ds over the posture adjustment: {k.min():.4f} .. {k.max():.4f} m; "
+          f"zero at t = {tr.t_s[m][np.flatnonzero(np.diff(np.sign(k)))[0]]:.2f} s")
+
+
+def test_released_in_the_lying_pose_the_person_rests_on_the_mattress(planned):
+    start, _ = mr.rest_on_mattress(planned)
+    print(f"\nstart: {start}")
+    assert start.max_speed_m_s < 1e-3
+    assert all("mattress" in c for c in start.contacts), start.contacts
+    assert start.support_N == pytest.approx(start.weight_N, rel=1e-3)
+    assert start.hip_drop_m == pytest.approx(start.planned_gap_m + start.sag_m, abs=5e-3)
+    # today's planner: the lying start floats above the mattress (issue 15: 14 cm)
+    assert start.planned_gap_m > 0.05
+
+
+@pytest.fixture(scope="module")
+def end_cooperative(planned):
+    return mr.replay_to_end(planned, mr.ReplaySettings(backrest=True))
+
+
+def test_end_state_numbers(end_cooperative):
+    end = end_cooperative
+    print(f"\nrelease gap {end.release_gap_m:.3f} m, hip {end.release_hip_above_seat_m:.3f} m above the seat; "
+          f"end hip offset {np.round(end.hip_offset_m, 3)} m, alpha {math.degrees(end.alpha_rad):.1f} deg; "
+          f"undeclared {end.undeclared}")
+    assert np.all(np.isfinite(end.hip_m)) and math.isfinite(end.release_gap_m)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 15: the set-down keeps the carry posture and releases the person above the "
+                                      "seat; the legs sweep through the backrest")
+def test_the_person_ends_seated(end_cooperative):
+    check_ends_seated(end_cooperative)
+
+
+def test_the_passive_patient_folds(planned):
+    """Passive hip (Riener & Edrich), no active moments: the replay does not keep the planned posture."""
+    st = mr.ReplaySettings(patient="passive", after_s=0.0)
+    seg0, seg1 = planned.segment("lift_off"), planned.segment("posture_adjustment")
+    rep = mr.replay(planned, seg0.t_start_s, seg1.t_end_s, st)
+    A = rep.arrays()
+    tr = planned.trajectory
+    on = A["phase"] == "replay"
+    plan = mr.posture_angles(tr.q[[min(int(round(t * tr.rate_Hz)), tr.n - 1) for t in A["t_s"][on]]][:, tr.layout.human])
+    dev = np.degrees(np.max(np.abs(A["angles"][on] - plan), axis=0))
+    print(f"\npassive: largest deviation from the planned hip/knee/neck {np.round(dev, 1)} deg")
+    assert dev.max() > 10.0
