@@ -12,7 +12,9 @@ position-servo patient and the passive patient (Riener & Edrich hip):
   and its normal / tangential parts), plus the carry replayed continuously from the lift-off;
 * the start: the person released in the planner's lying pose, where they come to rest (hip drop,
   mattress sag and effective stiffness, contacts);
-* the end: release height, the end pose against the planned seat place, the contact census;
+* the end: release height, the end pose against the planned seat place, the contact census
+  (replayed from rest at the retreat's start, i.e. the planned release pose; from the set-down's
+  start; and continuously from the lift-off), without and with the chair's backrest;
 * the replay's wall time against the simulated time (real-time factor) and, as the baseline in
   the same run, MuJoCo's bare ``mj_step`` loop over the same number of steps.
 """
@@ -70,23 +72,24 @@ def main(argv=None) -> int:
                                                for t in A["t_s"][on]]))
         dev = np.degrees(np.max(np.abs(A["angles"][on] - ang_plan), axis=0))
         print(f"  posture deviation from the plan, lift-off..base travel: hip {dev[0]:.1f}, knee {dev[1]:.1f}, neck {dev[2]:.1f} deg")
-        und = mr.undeclared_contacts(rep)
+        und = {k: f"{v[0]:.2f}-{v[1]:.2f} s, max depth {v[2] * 1e3:.1f} mm" for k, v in mr.undeclared_contacts(rep).items()}
         print(f"  undeclared contacts lift-off..base travel: {und or 'none'}")
-        end = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep))
-        print(f"  release: lowest body surface {end.release_gap_m:.3f} m above the seat, hip {end.release_hip_above_seat_m:.3f} m "
-              f"above the seat")
-        print(f"  end (+{mr.ReplaySettings().after_s:g} s): hip offset from the planned seat place (x, y, z) "
-              f"{np.round(end.hip_offset_m, 3).tolist()} m (|.| {np.linalg.norm(end.hip_offset_m):.3f}); trunk alpha "
-              f"{math.degrees(end.alpha_rad):.1f} deg; hip/knee/neck {np.round(np.degrees(end.angles_rad), 1).tolist()} deg; "
-              f"hip speed {end.max_speed_m_s:.3f} m/s")
-        print(f"  touching at the end: {', '.join(end.touching) or 'nothing'}")
-        print(f"  undeclared contacts lift-off..end: {end.undeclared or 'none'}")
-        with_back = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep, backrest=True))
-        print(f"  with the backrest: undeclared {with_back.undeclared or 'none'}; end hip offset "
-              f"{np.round(with_back.hip_offset_m, 3).tolist()} m")
-        drag = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep, pad_axial="planned"))
-        print(f"  pads sliding along their axes as planned: undeclared {drag.undeclared or 'none'}; end hip offset "
-              f"{np.round(drag.hip_offset_m, 3).tolist()} m")
+        rep_b = mr.replay(planned, seg0.t_start_s, seg1.t_end_s, mr.ReplaySettings(patient=patient, timestep_s=args.timestep,
+                                                                                   backrest=True), loads=loads)
+        und = {k: f"{v[0]:.2f}-{v[1]:.2f} s, max depth {v[2] * 1e3:.1f} mm" for k, v in mr.undeclared_contacts(rep_b).items()}
+        print(f"  with the chair's backrest, undeclared contacts lift-off..base travel: {und or 'none'}")
+        for start, kw in (("retreat", {}), ("retreat", {"backrest": True}), ("set_down", {}), ("lift_off", {}),
+                          ("lift_off", {"pad_axial": "planned"})):
+            end = mr.replay_to_end(planned, mr.ReplaySettings(patient=patient, timestep_s=args.timestep, **kw), start=start)
+            label = f"from rest at the {start} start" + "".join(f", {k}={v}" for k, v in kw.items())
+            print(f"  end, {label}: release: lowest body surface {end.release_gap_m:.3f} m above the seat, hip "
+                  f"{end.release_hip_above_seat_m:.3f} m above it; after the retreat + {mr.ReplaySettings().after_s:g} s: hip "
+                  f"offset from the planned seat place (x, y, z) {np.round(end.hip_offset_m, 3).tolist()} m (|.| "
+                  f"{np.linalg.norm(end.hip_offset_m):.3f}); trunk alpha {math.degrees(end.alpha_rad):.1f} deg; hip/knee/neck "
+                  f"{np.round(np.degrees(end.angles_rad), 1).tolist()} deg; hip speed {end.max_speed_m_s:.3f} m/s; touching at "
+                  f"the end: {', '.join(end.touching) or 'nothing'}")
+            und = {k: f"{v[0]:.2f}-{v[1]:.2f} s, max depth {v[2] * 1e3:.1f} mm" for k, v in end.undeclared.items()}
+            print(f"      undeclared contacts: {und or 'none'}")
         if patient == "cooperative":
             start, rested = mr.rest_on_mattress(planned, mr.ReplaySettings(timestep_s=args.timestep))
             ap = mr.approach_from_rest(planned, rested, mr.ReplaySettings(timestep_s=args.timestep))

@@ -62,9 +62,11 @@ Pads, mattress, seat
 
 Patients
 --------
-* ``cooperative``: each joint (hip, knee, neck) produces the planner's moment at the planned state
-  (``mechanics.load_family(...).at(s)`` with the verification closure's squeeze; flexion sense) as
-  feed-forward, plus a PD servo to the planned posture (``kp``, ``kv``).
+* ``cooperative``: while carried, each joint (hip, knee, neck) produces the planner's moment at
+  the planned state (``mechanics.load_family(...).at(s)`` with the verification closure's squeeze;
+  flexion sense) as feed-forward, plus a PD servo to the planned posture (``kp``, ``kv``; no hip
+  stiffness by default, see ``ReplaySettings``); while not carried, a PD servo holds the planned
+  posture (``free_kp``, ``free_kv``).
 * ``servo``: the PD servo to the planned posture alone, stiff (what a "position servo" patient is):
   with two pads the person is a closed chain, so the squeeze between the pads is then set by the
   servo's error and the contact compliance, not by any closure.
@@ -263,6 +265,9 @@ class ReplaySettings:
         ``pad_tolerance_m``); the axial coordinate and the orientation stay the FK's.
     backrest : bool
         Put the chair's backrest in (it stands behind the planned hip place, on the head side).
+    noslip_iterations : int
+        MuJoCo's no-slip post-pass (0: off). 30 iterations change none of the measured load errors
+        by more than 0.07 (so the friction's soft-constraint creep is not what goes wrong).
     """
 
     patient: str = "cooperative"
@@ -285,6 +290,7 @@ class ReplaySettings:
     pad_axial: str = "held"
     pad_source: str = "fk"
     backrest: bool = False
+    noslip_iterations: int = 0
 
     def __post_init__(self) -> None:
         if self.patient not in ("cooperative", "servo", "passive"):
@@ -317,7 +323,6 @@ def _xml(planned: PlannedTransfer, st: ReplaySettings) -> str:
     chair_hip = np.asarray(planned.trajectory.plane_offset_m[-1]) + pl.to_world(0.0, 0.0)
     chair_hip[:2] = sc.chair.hip_robot_m
     # the seat runs from behind the hip (head side) towards the feet (patient -x = world -head_side y)
-    seat_c = chair_hip[1] + hs * (0.5 * SEAT_BEHIND_HIP_M - 0.5 * (SEAT_DEPTH_M - SEAT_BEHIND_HIP_M) - 0.0)
     seat_c = chair_hip[1] - hs * (0.5 * SEAT_DEPTH_M - SEAT_BEHIND_HIP_M)
     back_y = chair_hip[1] + hs * (SEAT_BEHIND_HIP_M + 0.02)
     kmat = f'solref="{st.mattress_timeconst_s:.6g} 1" solimp="{_f(st.soft_impedance, st.soft_impedance)} 0.001"'
@@ -358,7 +363,7 @@ def _xml(planned: PlannedTransfer, st: ReplaySettings) -> str:
 <mujoco model="transfer_replay">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{st.timestep_s:.9g}" gravity="0 0 {-G}" cone="elliptic" impratio="10" iterations="100"
-          tolerance="1e-10" integrator="implicitfast"/>
+          tolerance="1e-10" integrator="implicitfast" noslip_iterations="{st.noslip_iterations:d}"/>
   <worldbody>
     <geom name="mattress" type="box" size="{_f(0.45, 1.1, 0.5 * MATTRESS_THICKNESS_M)}"
           pos="{_f(bed_hip[0], bed_hip[1], bed_top - 0.5 * MATTRESS_THICKNESS_M)}" contype="0" conaffinity="0"/>
@@ -486,7 +491,6 @@ def make_drive(planned: PlannedTransfer, t0: float, t1: float, dt: float, loads=
     t = np.clip(t, 0.0, tr.t_s[-1])
     qr = CubicHermiteSpline(tr.t_s, tr.q[:, rb], tr.qd[:, rb])(t)
     ang = posture_angles(tr.q[:, hb])
-    angd = posture_angles(tr.qd[:, hb]) - np.array([0.0, 0.0, 0.0])
     # rates of the angles are linear in qd (the pi offset drops out)
     angd = np.stack([tr.qd[:, hb][:, 2] - tr.qd[:, hb][:, 3], tr.qd[:, hb][:, 4] - tr.qd[:, hb][:, 3],
                      tr.qd[:, hb][:, 5] - tr.qd[:, hb][:, 2]], -1)
@@ -763,7 +767,6 @@ def relative_errors(means: dict) -> dict:
 # ---------------------------------------------------------------------------------------------
 
 DECLARED = {
-    "pads": {("pad_left", "back"), ("pad_right", "thigh")},  # set per placement in ``declared_pairs``
     "mattress": {("mattress", g) for g in ("back", "thigh", "shank", "head")},
     "seat": {(c, g) for c in ("seat", "backrest") for g in ("back", "thigh", "shank", "head")},
 }

@@ -28,7 +28,9 @@ What does not hold today, as strict xfails (they fail loudly once fixed — swit
   comes later, at 8.08 s (``test_the_posture_adjustment_crosses_the_dead_point``). The cause is
   not isolated yet; hip stiffness makes it worse (a stiff hip servo turns millimetres into
   ~100 N of squeeze: ``test_the_load_check_has_teeth``).
-* ``check_ends_seated``: the set-down releases the person in the carry posture above the seat.
+* ``check_ends_seated``: the set-down releases the person in the carry posture above the seat
+  (replayed from rest at the planned release pose: the lowest body surface 0.14 m above the
+  seat, the hip 0.21 m; the forearms' retreat drags the person along with them).
 
 Tolerances:
 
@@ -53,7 +55,6 @@ import numpy as np
 import pytest
 
 import mujoco_replay as mr
-from transfer_planner.conventions import G
 from transfer_planner.human.mechanics import load_family
 
 LOAD_TOL = 0.10
@@ -187,19 +188,33 @@ def test_released_in_the_lying_pose_the_person_rests_on_the_mattress(planned):
 
 @pytest.fixture(scope="module")
 def end_cooperative(planned):
-    return mr.replay_to_end(planned, mr.ReplaySettings(backrest=True))
+    """Replayed from rest at the planned release pose (the retreat's start), on the seat without the
+    backrest (the planned pose is inside the backrest: ``test_the_release_is_where_the_plan_leaves_the_person``)."""
+    return mr.replay_to_end(planned, mr.ReplaySettings(backrest=False), start="retreat")
 
 
-def test_end_state_numbers(end_cooperative):
+def test_the_release_is_where_the_plan_leaves_the_person(planned, end_cooperative):
+    """The replay's release gap is the planned pose's (the person starts there at rest on the pads:
+    within 2 mm, the pads' and the seat's contact softness), and the hip's height too."""
     end = end_cooperative
-    print(f"\nrelease gap {end.release_gap_m:.3f} m, hip {end.release_hip_above_seat_m:.3f} m above the seat; "
-          f"end hip offset {np.round(end.hip_offset_m, 3)} m, alpha {math.degrees(end.alpha_rad):.1f} deg; "
-          f"undeclared {end.undeclared}")
-    assert np.all(np.isfinite(end.hip_m)) and math.isfinite(end.release_gap_m)
+    tr = planned.trajectory
+    i = int(round(planned.segment("retreat").t_start_s * tr.rate_Hz))
+    sc = mr.build_scene(planned, mr.ReplaySettings(backrest=True))
+    mr.set_person(sc, tr.q[i, tr.layout.human], tr.plane_offset_m[i])
+    mujoco.mj_forward(sc.m, sc.d)
+    gap_planned = mr.lowest_body_gap(sc, "seat")
+    in_backrest = -mr.lowest_body_gap(sc, "backrest")
+    hip_planned = sc.d.qpos[sc.jq["root"] + 2] - planned.scenario.chair.seat_height_m
+    print(f"\nrelease: lowest body surface {end.release_gap_m:.3f} m above the seat (planned pose {gap_planned:.3f}), hip "
+          f"{end.release_hip_above_seat_m:.3f} m (planned {hip_planned:.3f}); end hip offset {np.round(end.hip_offset_m, 3)} m, "
+          f"alpha {math.degrees(end.alpha_rad):.1f} deg; touching {end.touching}; undeclared {end.undeclared}; "
+          f"the planned release pose is {in_backrest * 1e3:.1f} mm inside the backrest")
+    assert end.release_gap_m == pytest.approx(gap_planned, abs=2e-3)
+    assert end.release_hip_above_seat_m == pytest.approx(hip_planned, abs=2e-3)
 
 
 @pytest.mark.xfail(strict=True, reason="issue 15: the set-down keeps the carry posture and releases the person above the "
-                                      "seat; the legs sweep through the backrest")
+                                      "seat; the retreating forearms drag the person")
 def test_the_person_ends_seated(end_cooperative):
     check_ends_seated(end_cooperative)
 
