@@ -10,6 +10,7 @@ position-servo patient and the passive patient (Riener & Edrich hip):
 * pad loads vs the planner per carried segment, each replayed from rest at the planned state at
   its start (max over the segment's control samples of |F_replay − F_plan| / |F_plan|, per pad,
   and its normal / tangential parts), plus the carry replayed continuously from the lift-off;
+  with the pads turning about their axes as the robot's forearms do (FK) and rolling with the skin;
 * the start: the person released in the planner's lying pose, where they come to rest (hip drop,
   mattress sag and effective stiffness, contacts);
 * the end: release height, the end pose against the planned seat place, the contact census
@@ -53,18 +54,22 @@ def main(argv=None) -> int:
           + ", ".join(f"{s.name} {s.t_start_s:.2f}-{s.t_end_s:.2f}" for s in planned.trajectory.segments))
     loads = mr.planner_loads(planned)
     for patient in ("cooperative", "servo", "passive"):
-        st = mr.ReplaySettings(patient=patient, timestep_s=args.timestep, record_every=1, after_s=0.0)
         print(f"\n== {patient} patient")
-        for name in CARRIED:
-            seg = planned.segment(name)
-            rep = mr.replay(planned, seg.t_start_s, seg.t_end_s, st, loads=loads)
-            e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
-            print(f"  {name:20s} from rest at its start: {_errors_line(e)}")
         seg0, seg1 = planned.segment("lift_off"), planned.segment("base_travel")
+        for spin in ("fk", "rolling"):
+            st = mr.ReplaySettings(patient=patient, timestep_s=args.timestep, record_every=1, after_s=0.0, pad_spin=spin)
+            print(f"  pads turning about their axes: {'as the forearms do (FK)' if spin == 'fk' else 'rolling with the skin'}")
+            for name in CARRIED:
+                seg = planned.segment(name)
+                rep = mr.replay(planned, seg.t_start_s, seg.t_end_s, st, loads=loads)
+                e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
+                print(f"    {name:20s} from rest at its start: {_errors_line(e)}")
+            rep = mr.replay(planned, seg0.t_start_s, seg1.t_end_s, st, loads=loads)
+            for name in mr.CARRY_SEGMENTS:
+                e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
+                print(f"    {name:20s} continuous from lift-off: {_errors_line(e)}")
+        st = mr.ReplaySettings(patient=patient, timestep_s=args.timestep, record_every=1, after_s=0.0)
         rep = mr.replay(planned, seg0.t_start_s, seg1.t_end_s, st, loads=loads)
-        for name in mr.CARRY_SEGMENTS:
-            e = mr.relative_errors(mr.control_period_means(rep, planned, (name,)))
-            print(f"  {name:20s} continuous from lift-off: {_errors_line(e)}")
         A = rep.arrays()
         on = A["phase"] == "replay"
         ang_plan = mr.posture_angles(np.array([planned.trajectory.q[min(int(round(t * planned.trajectory.rate_Hz)),

@@ -263,6 +263,14 @@ class ReplaySettings:
         support targets of the planned patient state (contact ``+ R n``, ``timing.phases.pad_targets``,
         vectorized here), i.e. without the robot path's deviation from the rigid motion (≤
         ``pad_tolerance_m``); the axial coordinate and the orientation stay the FK's.
+    pad_spin : str
+        ``fk``: each pad turns about its own axis as the robot's forearm does (the FK: the roll the
+        arm motion gives it); ``rolling``: while carried, the pad's spin about its axis is replaced
+        by the supported link's planar rate (``head_side · φ̇3`` under the back, ``head_side · φ̇1``
+        under the thigh, about world ``x``), i.e. its surface rolls with the skin as a free roller
+        sleeve would. The pad is axisymmetric: only the surface velocity changes. The planner keeps
+        each contact fixed on the body with the pad axis at ``contact + R n``, which needs exactly
+        this spin; any other spin rubs the pad's surface along the skin at ``R (Ω − φ̇)``.
     backrest : bool
         Put the chair's backrest in (it stands behind the planned hip place, on the head side).
     noslip_iterations : int
@@ -289,12 +297,15 @@ class ReplaySettings:
     record_every: int = 10
     pad_axial: str = "held"
     pad_source: str = "fk"
+    pad_spin: str = "fk"
     backrest: bool = False
     noslip_iterations: int = 0
 
     def __post_init__(self) -> None:
         if self.patient not in ("cooperative", "servo", "passive"):
             raise ValueError(f"patient = {self.patient!r}: expected cooperative, servo or passive")
+        if self.pad_spin not in ("fk", "rolling"):
+            raise ValueError(f"pad_spin = {self.pad_spin!r}: expected fk or rolling")
         if self.pad_source not in ("fk", "targets"):
             raise ValueError(f"pad_source = {self.pad_source!r}: expected fk or targets")
         if self.pad_axial not in ("planned", "held"):
@@ -478,10 +489,11 @@ class Drive:
     angles: np.ndarray  # (k, 3) planned theta_h, theta_k, theta_n, rad
     rates: np.ndarray  # (k, 3)
     moments: np.ndarray  # (k, 3) the planner's M_hip, M_knee, M_neck (nan where not carried), N·m
+    spin: dict | None = None  # side -> (k,) spin about world x replacing the FK's (nan: keep the FK's), rad/s
 
 
 def make_drive(planned: PlannedTransfer, t0: float, t1: float, dt: float, loads=None, pad_axial: str = "planned",
-               pad_source: str = "fk") -> Drive:
+               pad_source: str = "fk", pad_spin: str = "fk") -> Drive:
     """Robot joints interpolated (cubic Hermite in ``q``, ``qd`` of the control samples) at every
     step, pad poses by ``frame_poses``; planned posture angles likewise; the planner's joint moments
     interpolated linearly (zero-order where a neighbour is not carried)."""
@@ -524,8 +536,16 @@ def make_drive(planned: PlannedTransfer, t0: float, t1: float, dt: float, loads=
             step = np.diff(pad_p[s][:, 0])
             step = np.where(carried_t[:-1] & carried_t[1:], np.diff(off_x), step)  # free motions (retreat) as planned
             pad_p[s][1:, 0] = pad_p[s][0, 0] + np.cumsum(step)
+    spin = None
+    if pad_spin == "rolling":
+        pl = planned.placement
+        qhd = CubicHermiteSpline(tr.t_s, tr.q[:, hb], tr.qd[:, hb])(t, 1)
+        carried_t = np.interp(t, tr.t_s, tr.carried.astype(float)) > 0.5
+        # patient CCW is a rotation about world (head_side, 0, 0): phi3 under the back, phi1 under the thigh
+        spin = {pl.back_side: np.where(carried_t, pl.head_side * qhd[:, 2], np.nan),
+                pl.thigh_side: np.where(carried_t, pl.head_side * qhd[:, 3], np.nan)}
     return Drive(t, pad_p,
-                 {s: np.asarray(poses[robot.pads[s].frame][1]) for s in SIDES}, spl(t), spl(t, 1), Mi)
+                 {s: np.asarray(poses[robot.pads[s].frame][1]) for s in SIDES}, spl(t), spl(t, 1), Mi, spin)
 
 
 def _set_pads(scene: Scene, drive: Drive, k: int) -> None:
@@ -538,9 +558,11 @@ def _set_pads(scene: Scene, drive: Drive, k: int) -> None:
         d.qpos[a:a + 3] = p0
         d.qpos[a + 3:a + 7] = _quat(R0)
         d.qvel[v:v + 3] = (p1 - p0) / dt
-        dR = R0.T @ R1  # body-frame increment
+        dR = R1 @ R0.T  # world-frame increment
         w = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]]) * 0.5 / dt
-        d.qvel[v + 3:v + 6] = w  # free joint: angular velocity in the body frame
+        if drive.spin is not None and np.isfinite(drive.spin[s][k]):
+            w[0] = drive.spin[s][k]  # about world x (the pad axis): rolling with the supported link
+        d.qvel[v + 3:v + 6] = R0.T @ w  # free joint: angular velocity in the body frame
 
 
 def _joint_torques(scene: Scene, drive: Drive, k: int) -> np.ndarray:
@@ -690,7 +712,7 @@ def replay(planned: PlannedTransfer, t0: float, t1: float, settings: ReplaySetti
     sc = build_scene(planned, st)
     tr = planned.trajectory
     dt = st.timestep_s
-    drive = make_drive(planned, t0, t1, dt, loads, st.pad_axial, st.pad_source)
+    drive = make_drive(planned, t0, t1, dt, loads, st.pad_axial, st.pad_source, st.pad_spin)
     i0 = min(int(round(t0 * tr.rate_Hz)), tr.n - 1)
     if start_state is None:
         set_person(sc, tr.q[i0, tr.layout.human], tr.plane_offset_m[i0])

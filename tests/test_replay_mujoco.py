@@ -19,15 +19,19 @@ What holds today, asserted:
 
 What does not hold today, as strict xfails (they fail loudly once fixed — switch them on then):
 
-* ``check_carry_loads("posture_adjustment")``: replayed from rest at its start, the tangential
-  loads leave the planner's (> 10 % of ``|F|`` from 6.84 s, 0.44 s in) while the normal loads
-  still agree; the squeeze between the pads grows to ~110 N and the back pad reaches the friction
-  cone (``|f| = mu N``) at 7.36 s; the hip flexion leaves the plan (0.3° at 6.8 s, 3.7° at 7.3 s)
-  while the contacts stick (slip < 0.5 mm/s) and the pads are exactly at the planner's support
-  targets (``pad_source="targets"`` gives the same numbers). The dead point (``dM_h/ds = 0``)
-  comes later, at 8.08 s (``test_the_posture_adjustment_crosses_the_dead_point``). The cause is
-  not isolated yet; hip stiffness makes it worse (a stiff hip servo turns millimetres into
-  ~100 N of squeeze: ``test_the_load_check_has_teeth``).
+* ``check_carry_loads("posture_adjustment")`` with the robot's own forearm motion: the tangential
+  loads leave the planner's from 6.84 s (0.44 s in), the squeeze between the pads grows to ~110 N
+  and the back pad reaches the friction cone (``|f| = mu N``) at 7.36 s. Cause, measured: the
+  planner keeps each contact fixed on the body with the pad axis at ``contact + R n``; that needs
+  each pad to turn about its own axis with the link it supports, but the forearms (FK) turn
+  otherwise (back pad 0.47 rad/s against the trunk's 0.32 at 7.15 s; thigh pad +0.20 against the
+  thigh's -0.11), so the pad surfaces slide along the skin
+  (``test_the_planned_forearm_roll_rubs_the_pads_along_the_skin``); friction makes the body stick
+  and drags it out of the planned posture. With pads that roll with the skin (``pad_spin =
+  "rolling"``) the lift-off's error drops from 0.093 to 0.008 and the whole carry, replayed in one
+  go, is within the tolerance except within ``DEAD_POINT_WINDOW_S`` of the dead point (hip and both
+  contacts collinear, ``dM_h/ds = 0``, 8.08 s), where sub-degree posture errors become ~100 N of
+  squeeze (``test_with_rolling_pads_...``);
 * ``check_ends_seated``: the set-down releases the person in the carry posture above the seat
   (replayed from rest at the planned release pose: the lowest body surface 0.14 m above the
   seat, the hip 0.21 m; the forearms' retreat drags the person along with them).
@@ -58,6 +62,9 @@ import mujoco_replay as mr
 from transfer_planner.human.mechanics import load_family
 
 LOAD_TOL = 0.10
+DEAD_POINT_WINDOW_S = 0.3
+"""Half-width of the window around the dead point left out of the rolling-pad check, s (0.3 s:
+the error is above the tolerance within ±0.2 s and below it from ±0.3 s on: measured, bench_replay)."""
 
 
 @pytest.fixture(scope="module")
@@ -155,24 +162,80 @@ def test_the_load_check_has_teeth(planned, loads, patient, segment):
     assert max(e["vector"] for e in errors.values()) > 2 * LOAD_TOL, errors
 
 
-@pytest.mark.xfail(strict=True, reason="measured: from 0.44 s into the posture adjustment the squeeze between the pads "
-                                      "grows (tangential error > 10 %), the back pad reaches the friction cone; cause not "
-                                      "isolated (see the module docstring)")
+@pytest.mark.xfail(strict=True, reason="the robot's forearms do not roll with the skin (the pads rub along it, the squeeze "
+                                      "grows to ~110 N, the back pad reaches the friction cone), and the dead point")
 def test_pad_loads_follow_the_planner_in_the_posture_adjustment(planned, loads):
     check_carry_loads(planned, "posture_adjustment", loads)
 
 
-def test_the_posture_adjustment_crosses_the_dead_point(planned):
-    """Why the posture adjustment is off: ``dM_h/ds`` (hip moment per N of squeeze) changes sign."""
+def dead_point_time_s(planned) -> float:
+    """When the posture adjustment crosses the dead point: ``dM_h/ds`` (hip moment per N of squeeze,
+    ``mechanics.load_family``'s direction) changes sign, s."""
     tr, human = planned.trajectory, planned.human
     seg = planned.segment("posture_adjustment")
     m = (tr.t_s >= seg.t_start_s) & (tr.t_s <= seg.t_end_s)
     hb = tr.layout.human
     fam = load_family(human.human, tr.q[m][:, hb], tr.qd[m][:, hb], tr.qdd[m][:, hb], human.d_back_m, human.d_thigh_m)
     k = np.asarray(fam.direction.M_hip, float)
-    assert k.min() < 0.0 < k.max()
-    print(f"\ndM_h/ds over the posture adjustment: {k.min():.4f} .. {k.max():.4f} m; "
-          f"zero at t = {tr.t_s[m][np.flatnonzero(np.diff(np.sign(k)))[0]]:.2f} s")
+    assert k.min() < 0.0 < k.max(), "the posture adjustment does not cross the dead point"
+    return float(tr.t_s[m][np.flatnonzero(np.diff(np.sign(k)))[0]])
+
+
+def test_the_posture_adjustment_crosses_the_dead_point(planned):
+    t = dead_point_time_s(planned)
+    seg = planned.segment("posture_adjustment")
+    print(f"\ndead point at t = {t:.2f} s (posture adjustment {seg.t_start_s:.2f}-{seg.t_end_s:.2f} s)")
+    assert seg.t_start_s < t < seg.t_end_s
+
+
+def test_the_planned_forearm_roll_rubs_the_pads_along_the_skin(planned):
+    """The cause of the posture adjustment's squeeze: the planner keeps each contact fixed on the
+    body with the pad axis at ``contact + R n``, which needs each pad to turn about its own axis
+    with the link it supports; the robot's forearms (FK) turn otherwise, so their surfaces slide
+    along the skin at ``R |Ω − φ̇|`` (m/s). Measured on the planned motion, no physics."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    tr, pl = planned.trajectory, planned.placement
+    seg = planned.segment("posture_adjustment")
+    dt = 0.01
+    drive = mr.make_drive(planned, seg.t_start_s, seg.t_end_s, dt)
+    qhd = CubicHermiteSpline(tr.t_s, tr.q[:, tr.layout.human], tr.qd[:, tr.layout.human])(drive.t_s, 1)
+    rub = {}
+    for side, j, region in ((pl.back_side, 2, "back"), (pl.thigh_side, 3, "thigh")):
+        R = drive.pad_R[side]
+        dR = np.einsum("kij,klj->kil", R[1:], R[:-1])  # R_{k+1} R_k^T
+        omega_x = 0.5 * (dR[:, 2, 1] - dR[:, 1, 2]) / dt
+        rub[region] = planned.robot.pads[side].radius_m * np.abs(omega_x - pl.head_side * qhd[:-1, j])
+    print(f"\npad surface sliding along the skin in the posture adjustment: back up to {rub['back'].max() * 1e3:.1f} mm/s, "
+          f"thigh up to {rub['thigh'].max() * 1e3:.1f} mm/s")
+    assert max(r.max() for r in rub.values()) > 0.01
+
+
+@pytest.fixture(scope="module")
+def rolling_carry(planned, loads):
+    """Lift-off through the base travel, continuously, with pads that roll with the skin."""
+    st = mr.ReplaySettings(pad_spin="rolling", record_every=1, after_s=0.0)
+    rep = mr.replay(planned, planned.segment("lift_off").t_start_s, planned.segment("base_travel").t_end_s, st, loads=loads)
+    return rep
+
+
+@pytest.mark.parametrize("segment", ["lift_off", "hold", "posture_adjustment", "base_travel"])
+def test_with_rolling_pads_the_carry_follows_the_planner_away_from_the_dead_point(planned, rolling_carry, segment):
+    """With pads that roll with the skin (``pad_spin="rolling"``), the whole carry replayed in one go
+    is within ``LOAD_TOL`` of the planner, except within ``DEAD_POINT_WINDOW_S`` of the dead point,
+    where any sub-degree posture error is an unbounded squeeze (``dM_h/ds → 0``; reported)."""
+    means = mr.control_period_means(rolling_carry, planned, (segment,))
+    t_dead = dead_point_time_s(planned)
+    near = np.abs(means["t_s"] - t_dead) <= DEAD_POINT_WINDOW_S
+    away = {k: (v[~near] if isinstance(v, np.ndarray) else v) for k, v in means.items()}
+    errors = mr.relative_errors(away)
+    text = f"{segment}: {errors}"
+    if near.any():
+        inside = mr.relative_errors({k: (v[near] if isinstance(v, np.ndarray) else v) for k, v in means.items()})
+        text += f"; within {DEAD_POINT_WINDOW_S} s of the dead point ({t_dead:.2f} s): {inside}"
+    print("\n" + text)
+    for region, e in errors.items():
+        assert e["vector"] <= LOAD_TOL, text
 
 
 def test_released_in_the_lying_pose_the_person_rests_on_the_mattress(planned):
