@@ -47,15 +47,20 @@ Pads, mattress, seat
   whose position and velocity are *overwritten* before every step from the planned trajectory
   (``qpos`` = the pose at this step, ``qvel`` = the finite difference to the next one). A mocap body
   would not do: MuJoCo gives mocap bodies zero velocity in the contact Jacobians, so friction would
-  act against the person's motion *with* the pads. The pad geom is a capsule of the pad's radius whose
+  act against the person's motion *with* the pads. The pads turn about their axes as the forearms
+  do (``pad_spin = "fk"``) or roll with the skin (``"rolling"``, see ``ReplaySettings``). The pad geom is a capsule of the pad's radius whose
   cylindrical part is the pad's length (along the pad frame's ``x``). Only the pads touch the person
   (the other robot links are not in the model: their collisions are ``world.clearance``'s job).
 * Mattress: a box whose top is ``bed.surface_height_m``, under the person's place on the bed; seat:
   a box whose top is ``chair.seat_height_m``, from ``SEAT_BEHIND_HIP_M`` behind the planned hip
-  place to ``SEAT_DEPTH_M`` towards the feet, and a backrest plate behind it. Both are soft
-  (``solref = (timeconst, 1)``, constant impedance): MuJoCo's soft contact makes the sag under a
-  resting body ``≈ g · timeconst²`` whatever its mass; the sag and the effective stiffness (weight /
-  sag, N/m) are *measured* (``rest_on_mattress``) and reported, not assumed.
+  place to ``SEAT_DEPTH_M`` towards the feet, and a backrest plate behind it (off by default: the
+  planned carry passes through it). Both are soft (``solref = (timeconst, 1)``, constant impedance
+  ``d = 0.5``); the sag and the effective stiffness are *measured* (``rest_on_mattress``), not
+  assumed: 13.6 mm under the lying default person, 50.5 kN/m (weight / sag).
+* Along their own axes the pads are held while the person is carried (``pad_axial = "held"``): the
+  planner lets a contact lie anywhere along a pad, and its support IK slides the forearms along
+  their axes under the loaded person (up to 16 cm in the posture adjustment, 23 cm in the
+  set-down), which with friction drags and twists the person (``pad_axial = "planned"``).
 * Contacts are explicit ``<pair>``s (every pad with every body geom, every body geom with the
   mattress, the seat and the backrest); condim 3, elliptic cones, friction ``mu`` of the problem
   at the pads.
