@@ -51,7 +51,8 @@ Pads, mattress, seat
   do (``pad_spin = "fk"``) or roll with the skin (``"rolling"``, see ``ReplaySettings``). The pad geom is a capsule of the pad's radius whose
   cylindrical part is the pad's length (along the pad frame's ``x``). Only the pads touch the person
   (the other robot links are not in the model: their collisions are ``world.clearance``'s job).
-* Mattress: a box whose top is ``bed.surface_height_m``, under the person's place on the bed; seat:
+* Mattress: a 0.90 × 2.00 m box whose top is ``bed.surface_height_m``, centred on the person's
+  place on the bed; seat:
   a box whose top is ``chair.seat_height_m``, from ``SEAT_BEHIND_HIP_M`` behind the planned hip
   place to ``SEAT_DEPTH_M`` towards the feet, and a backrest plate behind it (off by default: the
   planned carry passes through it). Both are soft (``solref = (timeconst, 1)``, constant impedance
@@ -106,6 +107,9 @@ SEAT_BEHIND_HIP_M = 0.12
 SEAT_WIDTH_M = 0.45
 BACKREST_HEIGHT_M = 0.45
 MATTRESS_THICKNESS_M = 0.15
+MATTRESS_WIDTH_M, MATTRESS_LENGTH_M = 0.90, 2.00
+"""A standard hospital mattress, centred on the person's place on the bed (the scenario has no bed
+footprint yet: issue 15 §1)."""
 JOINTS = ("hip", "knee", "neck")
 CARRY_SEGMENTS = ("hold", "posture_adjustment", "base_travel")
 """The carry: after the lift-off, through the base travel, before the set-down."""
@@ -381,7 +385,7 @@ def _xml(planned: PlannedTransfer, st: ReplaySettings) -> str:
   <option timestep="{st.timestep_s:.9g}" gravity="0 0 {-G}" cone="elliptic" impratio="10" iterations="100"
           tolerance="1e-10" integrator="implicitfast" noslip_iterations="{st.noslip_iterations:d}"/>
   <worldbody>
-    <geom name="mattress" type="box" size="{_f(0.45, 1.1, 0.5 * MATTRESS_THICKNESS_M)}"
+    <geom name="mattress" type="box" size="{_f(0.5 * MATTRESS_WIDTH_M, 0.5 * MATTRESS_LENGTH_M, 0.5 * MATTRESS_THICKNESS_M)}"
           pos="{_f(bed_hip[0], bed_hip[1], bed_top - 0.5 * MATTRESS_THICKNESS_M)}" contype="0" conaffinity="0"/>
     <geom name="seat" type="box" size="{_f(0.5 * SEAT_WIDTH_M, 0.5 * SEAT_DEPTH_M, 0.04)}"
           pos="{_f(chair_hip[0], seat_c, seat_top - 0.04)}" contype="0" conaffinity="0"/>
