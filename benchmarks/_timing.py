@@ -16,3 +16,17 @@ def median_time(fn, repeats: int, inner: int = 1) -> float:
             fn()
         times.append((time.perf_counter() - t0) / inner)
     return statistics.median(times)
+
+
+def median_wall_cpu(fn, repeats: int, setup=None) -> tuple[float, float]:
+    """Median wall and CPU (process) seconds of one call of ``fn`` over ``repeats``; ``setup()`` runs
+    before each call, untimed."""
+    wall, cpu = [], []
+    for _ in range(repeats):
+        if setup is not None:
+            setup()
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)

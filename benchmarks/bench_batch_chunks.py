@@ -25,17 +25,11 @@ import statistics  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
+from _timing import median_wall_cpu  # noqa: E402
+
 GRID = ["d_b=0.15:0.45:64", "d_t=0.1:0.35:64", "hip=60:120:64"]
 
 
-def _median(fn, repeats: int) -> tuple[float, float]:
-    wall, cpu = [], []
-    for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
 
 
 def main(argv=None) -> int:
@@ -59,14 +53,14 @@ def main(argv=None) -> int:
             res["rows"] = d.n_rows
             patient_context(d, 0)
             evaluate_rows(d, 0, d.block_size)
-            ew, ec = _median(lambda d=d: evaluate_rows(d, 0, d.n_rows), args.repeats)
+            ew, ec = median_wall_cpu(lambda d=d: evaluate_rows(d, 0, d.n_rows), args.repeats)
             k = [0]
 
             def full(d=d, size=size):
                 k[0] += 1
                 run_batch(d, f"{tmp}/c{size}-{k[0]}", progress=False, figures=False)
 
-            rw, rc = _median(full, args.repeats)
+            rw, rc = median_wall_cpu(full, args.repeats)
             per_chunk_ms = 1e3 * (rc - ec) / d.n_chunks
             rows.append((size, d.n_chunks, d.n_rows / ew, d.n_rows / rw, d.n_rows / ec, d.n_rows / rc, per_chunk_ms))
             res[f"chunk_{size}"] = {"chunks": d.n_chunks, "evaluate_rows_per_s": d.n_rows / ew, "run_batch_rows_per_s": d.n_rows / rw,

@@ -34,6 +34,8 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+
+from _timing import median_wall_cpu  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -44,14 +46,6 @@ SCENARIO = ROOT / "scenarios" / "forces_default.yaml"
 GRID = ["d_b=0.1:0.5:81", "d_t=0.05:0.35:81", "hip=60:120:31"]
 
 
-def _median(fn, repeats: int) -> tuple[float, float]:
-    wall, cpu = [], []
-    for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
 
 
 def cli_run(out: str) -> tuple[float, float]:
@@ -91,7 +85,7 @@ def main(argv=None) -> int:
         from transfer_planner.scenario import Scenario
 
         scenario = Scenario.from_yaml(SCENARIO)
-        res["describe_s"], _ = _median(lambda: describe(scenario, parse_grid(GRID)), args.repeats)
+        res["describe_s"], _ = median_wall_cpu(lambda: describe(scenario, parse_grid(GRID)), args.repeats)
         d = describe(scenario, parse_grid(GRID))
 
         def fresh_context():
@@ -99,20 +93,20 @@ def main(argv=None) -> int:
             ev._base_case.cache_clear()
             ev.patient_context(d, 0)
 
-        res["patient_context_s"], _ = _median(fresh_context, args.repeats)
+        res["patient_context_s"], _ = median_wall_cpu(fresh_context, args.repeats)
         n = d.n_rows
         with single_blas_thread():
-            ev_wall, ev_cpu = _median(lambda: evaluate_rows(d, 0, n), args.repeats)
+            ev_wall, ev_cpu = median_wall_cpu(lambda: evaluate_rows(d, 0, n), args.repeats)
             net = ev.patient_context(d, 0).net
             B = d.block_size
             X = np.ones((8, B), np.float32)
             blocks = -(-n // B)
-            net_wall, net_cpu = _median(lambda: [net(X) for _ in range(blocks)], args.repeats)
+            net_wall, net_cpu = median_wall_cpu(lambda: [net(X) for _ in range(blocks)], args.repeats)
             H = np.ones((net.W0.shape[0], B), np.float32)
             layers = 1 + len(net.hidden)
-            tanh_wall, tanh_cpu = _median(lambda: [np.tanh(H, out=H) for _ in range(blocks * layers)], args.repeats)
+            tanh_wall, tanh_cpu = median_wall_cpu(lambda: [np.tanh(H, out=H) for _ in range(blocks * layers)], args.repeats)
         cols = evaluate_rows(d, 0, n)
-        enc_wall, enc_cpu = _median(lambda: chunk_table_bytes(d, "human", 0, cols), args.repeats)
+        enc_wall, enc_cpu = median_wall_cpu(lambda: chunk_table_bytes(d, "human", 0, cols), args.repeats)
         data = chunk_table_bytes(d, "human", 0, cols)
         k = [0]
 
@@ -121,11 +115,11 @@ def main(argv=None) -> int:
             store = BatchStore.check(f"{tmp}/w{k[0]}", d).open()
             store.write_chunk("human", 0, data, n)
 
-        write_wall, write_cpu = _median(write, args.repeats)
+        write_wall, write_cpu = median_wall_cpu(write, args.repeats)
         store = BatchStore.check(f"{tmp}/w1", d)
-        sum_wall, _ = _median(lambda: summary_csv(store, reduce_run(store)), args.repeats)
+        sum_wall, _ = median_wall_cpu(lambda: summary_csv(store, reduce_run(store)), args.repeats)
         summary = reduce_run(store)
-        fig_wall, _ = _median(lambda: heatmap_figure(Path(tmp) / "h.png", d, summary, 0), args.repeats)
+        fig_wall, _ = median_wall_cpu(lambda: heatmap_figure(Path(tmp) / "h.png", d, summary, 0), args.repeats)
 
     us = 1e6 / n
     parts = {

@@ -28,6 +28,8 @@ import logging  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 
+from _timing import median_wall_cpu  # noqa: E402
+
 GRID = ["d_b_frac=0.25:0.75:21", "d_t_frac=0.25:0.85:21", "hip=60:110:6"]
 
 
@@ -44,14 +46,7 @@ def _fresh_caches() -> None:
 
 def _timed(fn, repeats: int) -> tuple[float, float]:
     """Median wall and CPU seconds of ``fn()`` with fresh caches each time."""
-    wall, cpu = [], []
-    for _ in range(repeats):
-        _fresh_caches()
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+    return median_wall_cpu(fn, repeats, setup=_fresh_caches)
 
 
 def main(argv=None) -> int:
