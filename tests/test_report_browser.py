@@ -83,7 +83,7 @@ def report_file(chromium, tmp_path_factory):
     verification = report_fixtures.verification(robot, human, traj)
     path = tmp_path_factory.mktemp("report") / "report.html"
     write_report(path, traj, problem=problem, robot=robot, human_limits=human, verification=verification,
-                 chair=scenario.chair, summary={"scenario": "default"})
+                 chair=scenario.chair, scenario=scenario, summary={"scenario": "default"})
     return path
 
 

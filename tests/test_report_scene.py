@@ -17,9 +17,16 @@ Tolerances (written down, with their reasons):
 * static equilibrium of the drawn forces (hold segment, qd = qdd = 0): 1e-9 of the body weight (the
   mechanics' linear solve; round-off);
 * curves against the independent verification (``timing.verify.verify_samples``, its own load and
-  pressure evaluation at the same samples): 1e-9 relative.
+  pressure evaluation at the same samples): 1e-9 relative;
+* meshes of the 3-D view (``report.scene3d``): vertices on the primitive's surface and the box's
+  volume by the divergence theorem to 1e-12 (m, m³; sums of a few O(1) products, round-off); the
+  3-D frames against the same shapes placed the slow way (``RobotCollisionModel.shapes``,
+  ``Scene.person_shapes``): 1e-9 m (the same pinocchio placements and poses, composed in another order);
+* furniture and robot-base silhouettes of the 2-D view against the scenario's numbers: 1e-9 m
+  (a box's silhouette is its projected corners, exactly).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -29,13 +36,15 @@ import report_fixtures
 from transfer_planner.conventions import G
 from transfer_planner.errors import InputError
 from transfer_planner.report.curves import load_curves
+from transfer_planner.world.scene import build_scene as build_world
 from transfer_planner.report.scene import PERSON_POINTS, build_scene, frame_indices, pad_silhouette, to_patient_plane
 
 
 @pytest.fixture(scope="module")
 def transfer():
     scenario, problem, robot, human, traj = report_fixtures.build()
-    scene = build_scene(traj, problem=problem, robot=robot, human_limits=human, chair=scenario.chair)
+    scene = build_scene(traj, problem=problem, robot=robot, human_limits=human, chair=scenario.chair,
+                        world=build_world(scenario))
     return scenario, problem, robot, human, traj, scene
 
 
@@ -171,7 +180,7 @@ def test_page_names_every_failed_limit_with_value_limit_and_time(transfer, tmp_p
     report = report_fixtures.verification(slow, human, traj)
     assert not report.success and report.violated
     path = write_report(tmp_path / "report.html", traj, problem=problem, robot=robot, human_limits=human,
-                        verification=report, chair=scenario.chair, summary={"scenario": "default"}, max_frames=20)
+                        verification=report, chair=scenario.chair, scenario=scenario, summary={"scenario": "default"}, max_frames=20)
     page = path.read_text(encoding="utf-8")
     assert "Verification: FAILED" in page
     rows = re.findall(r"<table class=\"failed\">.*?</table>", page, re.S)[0]
@@ -180,3 +189,160 @@ def test_page_names_every_failed_limit_with_value_limit_and_time(transfer, tmp_p
         assert re.search(rf"<td>{re.escape(name)}</td><td>{c.value:.4g}</td><td>{c.limit:.4g}</td><td>{re.escape(c.unit)}</td>"
                          rf"<td>{c.time_s:.4g}</td>", rows), name
     assert len(re.findall(r'"name":"f\d+"', page)) == 20  # the animation frames (plotly JSON): max_frames is honoured
+
+
+# --- the 3-D view's meshes and the 2-D view's furniture ------------------------------------------
+
+
+def _random_pose(rng):
+    from transfer_planner.world.shapes import Pose
+
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    Q = Q * np.sign(np.linalg.det(Q))  # a proper rotation
+    return Pose(Q, rng.uniform(-1, 1, 3))
+
+
+def _edges_pair_up(triangles):
+    """Closed and consistently oriented: every directed edge appears once, and its reverse once."""
+    directed = [(int(a), int(b)) for t in triangles for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))]
+    return len(set(directed)) == len(directed) and all((b, a) in set(directed) for a, b in directed)
+
+
+def test_mesh_vertices_lie_on_the_primitives_surfaces():
+    from transfer_planner.report.scene3d import MESH_AROUND, shape_mesh
+    from transfer_planner.world.shapes import Box, Capsule, Cylinder, Shape, Sphere
+
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        r, h = rng.uniform(0.02, 0.3), rng.uniform(0.02, 0.5)
+        half = tuple(rng.uniform(0.02, 0.6, 3))
+        for geometry in (Sphere(r), Capsule(r, h), Cylinder(r, h), Box(half)):
+            pose = _random_pose(rng)
+            mesh = shape_mesh(Shape("s", geometry, pose))
+            local = (mesh.vertices_m - pose.translation_m) @ pose.rotation  # back to the primitive's frame
+            x, y, z = local.T
+            rho = np.hypot(x, y)
+            if isinstance(geometry, Sphere):
+                np.testing.assert_allclose(np.linalg.norm(local, axis=1), r, rtol=0, atol=1e-12)
+            elif isinstance(geometry, Capsule):  # distance from the axis segment z in [-h, h]
+                d = np.hypot(rho, np.maximum(np.abs(z) - h, 0.0))
+                np.testing.assert_allclose(d, r, rtol=0, atol=1e-12)
+            elif isinstance(geometry, Cylinder):  # on the side (rho = r) or on a cap (|z| = h), never outside
+                on_side, on_cap = np.abs(rho - r) < 1e-12, np.abs(np.abs(z) - h) < 1e-12
+                assert np.all(on_side | on_cap) and np.all(rho <= r + 1e-12) and np.all(np.abs(z) <= h + 1e-12)
+            else:  # a box's vertices are its corners: every coordinate at ± its half extent
+                np.testing.assert_allclose(np.abs(local), np.tile(half, (8, 1)), rtol=0, atol=1e-12)
+            assert _edges_pair_up(mesh.triangles), type(geometry).__name__
+            if not isinstance(geometry, Box):  # MESH_AROUND vertices on each ring around the axis
+                assert (mesh.vertices_m.shape[0] - 2) % MESH_AROUND == 0
+
+
+def test_mesh_volumes_by_the_divergence_theorem():
+    from transfer_planner.report.scene3d import MESH_AROUND, shape_mesh
+    from transfer_planner.world.shapes import Box, Capsule, Cylinder, Shape, Sphere
+
+    rng = np.random.default_rng(5)
+    n = MESH_AROUND
+    for _ in range(5):
+        half = rng.uniform(0.02, 0.6, 3)
+        box = shape_mesh(Shape("b", Box(tuple(half)), _random_pose(rng)))
+        assert box.triangles.shape == (12, 3)
+        np.testing.assert_allclose(box.volume_m3(), 8.0 * np.prod(half), rtol=0, atol=1e-12)
+        r, h = rng.uniform(0.02, 0.3), rng.uniform(0.02, 0.5)
+        # the cylinder's mesh is the prism over the inscribed n-gon: (n / 2) r² sin(2π / n) · 2h
+        cyl = shape_mesh(Shape("c", Cylinder(r, h), _random_pose(rng)))
+        np.testing.assert_allclose(cyl.volume_m3(), 0.5 * n * r**2 * math.sin(2 * math.pi / n) * 2 * h, rtol=1e-12)
+        # inscribed round meshes enclose a little less than the primitive (outward orientation: positive)
+        for geometry, exact in ((Sphere(r), 4 / 3 * math.pi * r**3), (Capsule(r, h), math.pi * r**2 * (2 * h + 4 / 3 * r))):
+            v = shape_mesh(Shape("s", geometry, _random_pose(rng))).volume_m3()
+            assert 0.8 * exact < v < exact, (geometry, v, exact)
+
+
+@pytest.fixture(scope="module")
+def scene3d(transfer):
+    from transfer_planner.report.scene3d import build_scene3d
+
+    scenario, problem, robot, human, traj, scene = transfer
+    return build_scene3d(traj, scene.index, world=build_world(scenario), robot=robot, human=human.human)
+
+
+def test_3d_frames_are_the_2d_frames_and_move_the_shapes(transfer, scene3d):
+    from transfer_planner.report.scene3d import merge_meshes, shape_mesh
+    from transfer_planner.world.collision import robot_collision_model
+    from transfer_planner.world.shapes import Pose
+
+    scenario, problem, robot, human, traj, scene = transfer
+    assert scene3d.n_frames == scene.n_frames
+    np.testing.assert_array_equal(scene3d.index, scene.index)
+    for name in ("robot", "person"):
+        v = scene3d.moving_vertices[name]
+        assert v.shape[0] == scene.n_frames and v.shape[2] == 3
+        assert scene3d.moving_triangles[name].max() == v.shape[1] - 1
+        assert np.max(np.ptp(v, axis=0)) > 0.3  # it moves (the base travels 0.9 m)
+    assert set(scene3d.static) == {"floor", "bed", "mattress", "chair"}
+    # the same frames placed the slow way: Shape objects from the collision model and the world's person
+    world = dataclasses.replace(build_world(scenario), human=human.human)
+    model = robot_collision_model(robot)
+    lay = traj.layout
+    for k in (0, scene.n_frames // 2, scene.n_frames - 1):
+        q = traj.q[scene.index[k]]
+        robot_mesh = merge_meshes(shape_mesh(s) for s in model.shapes(q[lay.robot]))
+        np.testing.assert_allclose(scene3d.moving_vertices["robot"][k], robot_mesh.vertices_m, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(scene3d.moving_triangles["robot"], robot_mesh.triangles)
+        o = Pose(translation_m=traj.plane_offset_m[scene.index[k]])
+        person = merge_meshes(shape_mesh(s.moved(o)) for s in world.person_shapes(q[lay.human]))
+        np.testing.assert_allclose(scene3d.moving_vertices["person"][k], person.vertices_m, rtol=0, atol=1e-9)
+
+
+def _pieces(outline):
+    """The NaN-separated pieces of a silhouette polyline."""
+    cut = np.flatnonzero(np.isnan(outline[:, 0]))
+    pieces = [p[np.isfinite(p).all(1)] for p in np.split(outline, cut)]
+    return [p for p in pieces if p.size]
+
+
+def test_2d_furniture_has_the_scenarios_heights_and_extents(transfer):
+    from transfer_planner.world.furniture import HIP_FROM_HEAD_END_M
+
+    scenario, problem, robot, human, traj, scene = transfer
+    bed = scenario.bed
+    assert problem.placement.head_side == 1 and bed.yaw_deg is None  # the default: the bed runs along y, head at +y
+    deck = bed.surface_height_m - bed.mattress.thickness_m
+    (mattress,) = _pieces(scene.mattress)
+    # the hip lies HIP_FROM_HEAD_END_M from the mattress's head end: patient-plane x from there back one mattress length
+    head_end = HIP_FROM_HEAD_END_M
+    np.testing.assert_allclose(mattress.min(0), [head_end - bed.mattress.length_m, deck], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(mattress.max(0), [head_end, bed.surface_height_m], rtol=0, atol=1e-9)
+    frame, *legs = _pieces(scene.bed)
+    np.testing.assert_allclose([frame[:, 1].min(), frame[:, 1].max()], [bed.clearance_m, deck], rtol=0, atol=1e-9)
+    assert len(legs) == 4 and all(abs(leg[:, 1].min()) < 1e-9 and abs(leg[:, 1].max() - bed.clearance_m) < 1e-9 for leg in legs)
+    chair = np.concatenate(_pieces(scene.chair))
+    top = scenario.chair.seat_height_m
+    assert chair[:, 1].min() == pytest.approx(0.0, abs=1e-9)  # legs and wheels on the floor
+    backrest_top = top + scenario.chair.backrest.height_m * math.cos(math.radians(scenario.chair.backrest.recline_deg))
+    assert chair[:, 1].max() == pytest.approx(backrest_top, abs=1e-9)  # the backrest's front top edge, reclined
+    # the chair stands around its hip place (patient-plane x of the chair's hip)
+    assert chair[:, 0].min() < scene.chair_hip_x_m < chair[:, 0].max()
+
+
+def test_2d_robot_base_stands_where_the_kinematics_put_it_under_the_bed_frame(transfer):
+    from transfer_planner.world.furniture import base_box
+
+    scenario, problem, robot, human, traj, scene = transfer
+    box = base_box(scenario.robot.urdf)
+    qr = traj.q[scene.index][:, traj.layout.robot]
+    assert np.allclose(qr[:, robot.joint_names.index("base_yaw")], 0.0)  # the base box stays axis-aligned
+    base = np.stack([_pieces(body)[0] for body in scene.robot_body])  # base_link's shape comes first
+    # its silhouette: the URDF box's y-extent around the base's y, from the floor to its top
+    y = problem.placement.head_side * (qr[:, robot.joint_names.index("base_y")] + box.center_m[1] - problem.placement.hip_y_m)
+    np.testing.assert_allclose(base[..., 0].min(1), y - box.half_m[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(base[..., 0].max(1), y + box.half_m[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(base[..., 1].min(1), 0.0, atol=1e-9)
+    np.testing.assert_allclose(base[..., 1].max(1), box.top_m, atol=1e-9)
+    # the same place as the stick torso's first point (robot.kinematics, not pinocchio)
+    np.testing.assert_allclose(0.5 * (base[..., 0].min(1) + base[..., 0].max(1)), scene.torso[:, 0, 0], atol=1e-9)
+    # drawn under the bed frame, not inside the bed: its top stays below the frame's underside wherever they overlap
+    frame = _pieces(scene.bed)[0]
+    over = (base[..., 0].max(1) > frame[:, 0].min()) & (base[..., 0].min(1) < frame[:, 0].max())
+    assert over.any()
+    assert np.all(base[over][..., 1].max(-1) < frame[:, 1].min()), (box.top_m, scenario.bed.clearance_m)

@@ -196,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
             from transfer_planner.report import write_report
 
             write_report(stage / REPORT_FILE, transfer.trajectory, problem=problem, robot=problem.placement.robot,
-                         human_limits=transfer.human, verification=transfer.report, chair=scenario.chair,
+                         human_limits=transfer.human, verification=transfer.report, chair=scenario.chair, scenario=scenario,
                          summary=_report_summary(args, run_, transfer))
         if figures:
             from transfer_planner.planning import plots

@@ -4,13 +4,16 @@ One plotly figure holds the animation of the transfer (left: the patient plane, 
 and the contact loads over time (right: peak pressure with the model's band and the limit, friction
 utilization with its limit, ``report.curves``). Its animation frames update the person, the robot,
 the pads, the force arrows, the caption *and* the time markers on both curves, so the one slider
-(and the play button) moves all of them together. Above the figure: the verification verdict
+(and the play button) moves all of them together. Below them, a 3-D view (``report.scene3d``: the
+robot's link shapes, the person's shapes, bed, mattress and chair as plotly meshes) whose moving
+meshes are part of the same animation frames. Above the figure: the verification verdict
 (failed checks by name, value, limit and time) and the plan's key numbers (contacts, peak
 pressures with their band, per-phase durations, the caller's summary).
 """
 
 from __future__ import annotations
 
+import base64
 import html as _html
 import math
 from pathlib import Path
@@ -22,6 +25,7 @@ from transfer_planner.errors import InputError
 from transfer_planner.io import write_text_atomic
 from transfer_planner.report.curves import LoadCurves, load_curves
 from transfer_planner.report.scene import FORCE_SCALE_M_PER_BW, Scene, build_scene
+from transfer_planner.report.scene3d import Scene3D, build_scene3d
 from transfer_planner.timing.limits import REGIONS
 
 __all__ = ["DIV_ID", "build_figure", "report_html", "write_report"]
@@ -31,6 +35,14 @@ DIV_ID = "transfer-report-figure"
 
 _REGION_COLOR = {"back": "#d62728", "thigh": "#1f77b4"}
 FORCE_LABEL = f"arrow: {FORCE_SCALE_M_PER_BW:g} m per body weight"
+MM_PER_M = 1000.0
+"""The 3-D view is drawn in millimetres (``_mm``)."""
+
+MOVING_3D = ("robot", "person")
+"""The 3-D view's moving meshes, in trace order."""
+
+_MESH_STYLE = {"floor": ("#e6e6e6", 1.0), "bed": ("#9a9a9a", 1.0), "mattress": ("#a9c4e0", 1.0), "chair": ("#8c564b", 1.0),
+               "robot": ("#4a6fa5", 1.0), "person": ("#e3b38f", 1.0)}
 _PHASE_COLOR = ("#f2f2f2", "#e8f0fa", "#fdf3e1", "#eaf6ea", "#f6eaf3", "#eef6f6")
 
 
@@ -52,6 +64,7 @@ def _caption(trajectory, t: float, carried: bool) -> str:
 def _frame_traces(scene: Scene, k: int, caption: str, t: float, y_top: tuple[float, float]) -> list[dict]:
     """Trace updates of frame ``k`` in the order of ``build_figure``'s animated traces."""
     out = [dict(x=_f32(scene.person[k, :, 0]), y=_f32(scene.person[k, :, 1])),
+           dict(x=_f32(scene.robot_body[k, :, 0]), y=_f32(scene.robot_body[k, :, 1])),
            dict(x=_f32(scene.torso[k, :, 0]), y=_f32(scene.torso[k, :, 1]))]
     for side in ("left", "right"):
         x, y = _poly(scene.arms[side][k])
@@ -79,26 +92,104 @@ def _phase_spans(trajectory) -> list[tuple[str, float, float]]:
     return [tuple(s) for s in spans if s[2] > s[1]]
 
 
-def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = ""):
-    """The plotly figure: animated scene (left), load curves with linked time markers (right), slider."""
+def _mm(a) -> np.ndarray:
+    """3-D view coordinates: whole millimetres as int16 (1 mm: under one pixel of the ~3 m wide view; half the
+    bytes of float32)."""
+    v = np.round(MM_PER_M * np.asarray(a, float))
+    if v.size and np.max(np.abs(v)) > np.iinfo(np.int16).max:
+        raise InputError("report.scene3d", float(np.max(np.abs(v))) / MM_PER_M, "the 3-D view must lie within ±32.7 m")
+    return v.astype(np.int16)
+
+
+_TYPED = {"float32": "f4", "float64": "f8", "int16": "i2", "int32": "i4", "int8": "i1", "uint8": "u1"}
+
+
+def _plain(obj):
+    """``obj`` with every numpy array as a plotly.js typed array (``{"dtype", "bdata"}``, base64), for frames
+    written without plotly.py's validation (one figure's frames validated cost more than the rest of the page)."""
+    if isinstance(obj, np.ndarray):
+        a = np.ascontiguousarray(obj.astype(np.int32) if obj.dtype == np.int64 else obj)
+        return {"dtype": _TYPED[str(a.dtype)], "bdata": base64.b64encode(a.tobytes()).decode("ascii")}
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def _mesh_frame(scene3d: Scene3D, k: int) -> list[dict]:
+    """Vertex updates of frame ``k`` of the moving meshes (``MOVING_3D`` order, mm); the triangles stay."""
+    out = []
+    for name in MOVING_3D:
+        v = scene3d.moving_vertices[name][k]
+        out.append(dict(type="mesh3d", x=_mm(v[:, 0]), y=_mm(v[:, 1]), z=_mm(v[:, 2])))
+    return out
+
+
+def _add_scene3d(fig, go, scene3d: Scene3D, row: int) -> list[int]:
+    """The 3-D view's traces (static furniture, then the moving meshes); returns the moving traces' indices."""
+    for name, mesh in scene3d.static.items():
+        color, opacity = _MESH_STYLE[name]
+        v, t = mesh.vertices_m, mesh.triangles
+        fig.add_trace(go.Mesh3d(x=_mm(v[:, 0]), y=_mm(v[:, 1]), z=_mm(v[:, 2]), i=t[:, 0], j=t[:, 1], k=t[:, 2],
+                                color=color, opacity=opacity, flatshading=True, name=name, hoverinfo="name",
+                                showlegend=False), row, 1)
+    moving = []
+    for name in MOVING_3D:
+        color, opacity = _MESH_STYLE[name]
+        t = scene3d.moving_triangles[name]
+        moving.append(len(fig.data))
+        fig.add_trace(go.Mesh3d(i=t[:, 0], j=t[:, 1], k=t[:, 2], color=color, opacity=opacity, flatshading=True,
+                                name=f"{name} (3-D)", hoverinfo="name", showlegend=False), row, 1)
+    return moving
+
+
+def _scene3d_layout(scene3d: Scene3D) -> dict:
+    (x0, x1), (y0, y1), (z0, z1) = (tuple(MM_PER_M * v for v in b) for b in scene3d.bounds)
+    span = max(x1 - x0, y1 - y0, z1 - z0)
+    axis = dict(showbackground=False, gridcolor="#ddd", zeroline=False)
+    return dict(xaxis=dict(range=[x0, x1], title="world x, mm", **axis), yaxis=dict(range=[y0, y1], title="world y, mm", **axis),
+                zaxis=dict(range=[z0, z1], title="z, mm", **axis), aspectmode="manual",
+                aspectratio=dict(x=(x1 - x0) / span, y=(y1 - y0) / span, z=(z1 - z0) / span),
+                camera=dict(eye=dict(x=-0.85, y=-0.7, z=0.5), center=dict(x=0.0, y=0.0, z=-0.1)), uirevision="scene3d")
+
+
+def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "", scene3d: Scene3D | None = None):
+    """The plotly figure as a dict (``plotly.io.to_html(fig, validate=False)`` writes it): animated scene
+    (left), load curves with linked time markers (right), slider; with ``scene3d`` (the same frames as
+    ``scene``) a 3-D view below them, moved by the same slider. The traces are plotly.py-validated;
+    the frames (trace updates only) are written as plain typed arrays (``_plain``)."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    fig = make_subplots(rows=2, cols=2, column_widths=[0.56, 0.44], specs=[[{"rowspan": 2}, {}], [None, {}]],
-                        horizontal_spacing=0.08, vertical_spacing=0.12,
-                        subplot_titles=("Transfer in the patient plane (robot projected along the forearm axis)",
-                                         "Peak contact pressure, kPa", "Friction utilization |f| / (mu N)"))
+    if scene3d is not None and not np.array_equal(scene3d.index, scene.index):
+        raise InputError("report.scene3d", scene3d.n_frames, f"expected the 2-D view's {scene.n_frames} frames")
+    titles = ("Transfer in the patient plane (robot projected along the forearm axis)",
+              "Peak contact pressure, kPa", "Friction utilization |f| / (mu N)")
+    if scene3d is None:
+        fig = make_subplots(rows=2, cols=2, column_widths=[0.56, 0.44], specs=[[{"rowspan": 2}, {}], [None, {}]],
+                            horizontal_spacing=0.08, vertical_spacing=0.12, subplot_titles=titles)
+    else:
+        fig = make_subplots(rows=3, cols=2, column_widths=[0.56, 0.44], row_heights=[0.3, 0.3, 0.4],
+                            specs=[[{"rowspan": 2}, {}], [None, {}], [{"type": "scene", "colspan": 2}, None]],
+                            horizontal_spacing=0.08, vertical_spacing=0.07,
+                            subplot_titles=titles + ("The transfer in its world: robot links, the person's shapes, bed, mattress, chair",))
     # -- static scene --------------------------------------------------------------------------
     x0, x1, z0, z1 = scene.bounds
     fig.add_trace(go.Scatter(x=[x0, x1], y=[0.0, 0.0], mode="lines", line=dict(color="#555", width=1.5), name="floor",
                              hoverinfo="skip", showlegend=False), 1, 1)
-    fig.add_trace(go.Scatter(x=_f32(scene.bed[:, 0]), y=_f32(scene.bed[:, 1]), mode="lines", fill="toself",
-                             fillcolor="rgba(150,150,150,0.35)", line=dict(color="#888"), name="bed", hoverinfo="name"), 1, 1)
-    fig.add_trace(go.Scatter(x=_f32(scene.chair[:, 0]), y=_f32(scene.chair[:, 1]), mode="lines",
-                             line=dict(color="#8c564b", width=3), name="chair", hoverinfo="name"), 1, 1)
+    for name, outline, fill, line in (("bed (frame, legs)", scene.bed, "rgba(150,150,150,0.30)", "#888"),
+                                      ("mattress", scene.mattress, "rgba(120,160,200,0.30)", "#7a9cc0"),
+                                      ("chair", scene.chair, "rgba(140,86,75,0.25)", "#8c564b")):
+        fig.add_trace(go.Scatter(x=_f32(outline[:, 0]), y=_f32(outline[:, 1]), mode="lines", fill="toself", fillcolor=fill,
+                                 line=dict(color=line, width=1), name=name, hoverinfo="name"), 1, 1)
     # -- animated scene (order = _frame_traces) ---------------------------------------------------------
     first = len(fig.data)
     fig.add_trace(go.Scatter(mode="lines+markers", line=dict(color="#222", width=4), marker=dict(size=6), name="person"), 1, 1)
+    fig.add_trace(go.Scatter(mode="lines", fill="toself", fillcolor="rgba(31,59,115,0.25)", line=dict(color="#1f3b73", width=1),
+                             name="robot base and torso (collision shapes)", hoverinfo="name"), 1, 1)
     fig.add_trace(go.Scatter(mode="lines+markers", line=dict(color="#1f3b73", width=5), marker=dict(size=5), name="robot torso"), 1, 1)
     for side in ("left", "right"):
         region = next(r for r, s in scene.pad_side.items() if s == side)
@@ -140,6 +231,8 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
         fig.add_trace(go.Scatter(x=[t[0], t[0]], y=[0.0, (p_top, u_top)[row - 1]], mode="lines",
                                  line=dict(color="black", width=2), name="time", showlegend=row == 1, hoverinfo="skip"), row, 2)
     animated = list(range(first, first + n_scene)) + [markers, markers + 1]
+    if scene3d is not None:
+        animated += _add_scene3d(fig, go, scene3d, 3)
     for i, (phase, a, b) in enumerate(_phase_spans(trajectory)):
         for row in (1, 2):
             fig.add_vrect(x0=a, x1=b, fillcolor=_PHASE_COLOR[i % len(_PHASE_COLOR)], opacity=1.0, layer="below", line_width=0,
@@ -148,29 +241,29 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
                            showarrow=False, font=dict(size=9, color="#555"), yanchor="top")
     # -- frames and slider ------------------------------------------------------------------------
     frames, steps = [], []
+    redraw = scene3d is not None  # plotly redraws a WebGL (gl3d) scene only on a full redraw of the frame
     for k in range(scene.n_frames):
         tk = float(scene.t_s[k])
         name = f"f{k}"
-        frames.append(go.Frame(name=name, traces=animated,
-                               data=_frame_traces(scene, k, _caption(trajectory, tk, bool(scene.carried[k])), tk, (p_top, u_top))))
+        data = _frame_traces(scene, k, _caption(trajectory, tk, bool(scene.carried[k])), tk, (p_top, u_top))
+        frames.append(dict(name=name, traces=animated, data=_plain(data + (_mesh_frame(scene3d, k) if scene3d is not None else []))))
         steps.append(dict(method="animate", label=f"{tk:.1f}",
-                          args=[[name], dict(mode="immediate", frame=dict(duration=0, redraw=False), transition=dict(duration=0))]))
-    fig.frames = frames
+                          args=[[name], dict(mode="immediate", frame=dict(duration=0, redraw=redraw), transition=dict(duration=0))]))
     opening = _frame_traces(scene, 0, _caption(trajectory, float(scene.t_s[0]), bool(scene.carried[0])), float(scene.t_s[0]),
-                            (p_top, u_top))
+                            (p_top, u_top)) + (_mesh_frame(scene3d, 0) if scene3d is not None else [])
     for i, d in zip(animated, opening, strict=True):  # the figure opens at frame 0
         fig.data[i].update(d)
     period_ms = max(20, int(round(1000 * float(np.median(np.diff(scene.t_s))) if scene.n_frames > 1 else 100)))
     fig.update_layout(
         title=dict(text=_html.escape(title), x=0.01),
-        height=760, margin=dict(l=60, r=30, t=80, b=150), plot_bgcolor="white",
-        legend=dict(orientation="h", y=-0.22, x=0.0, font=dict(size=10)),
+        height=760 if scene3d is None else 1360, margin=dict(l=60, r=30, t=80, b=150), plot_bgcolor="white",
+        legend=dict(orientation="h", y=-0.22 if scene3d is None else -0.12, x=0.0, font=dict(size=10)),
         sliders=[dict(active=0, steps=steps, x=0.06, len=0.92, y=-0.02, yanchor="top", pad=dict(t=30),
                       currentvalue=dict(prefix="t = ", suffix=" s", font=dict(size=13)), transition=dict(duration=0))],
         updatemenus=[dict(type="buttons", direction="left", x=0.0, y=-0.02, xanchor="left", yanchor="top", pad=dict(t=40, r=10),
                           showactive=False, buttons=[
                               dict(label="▶", method="animate",
-                                   args=[None, dict(frame=dict(duration=period_ms, redraw=False), fromcurrent=True,
+                                   args=[None, dict(frame=dict(duration=period_ms, redraw=redraw), fromcurrent=True,
                                                     transition=dict(duration=0), mode="immediate")]),
                               dict(label="❚❚", method="animate",
                                    args=[[None], dict(frame=dict(duration=0, redraw=False), mode="immediate",
@@ -184,7 +277,11 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
     fig.update_xaxes(range=[float(t[0]), float(t[-1])], title_text="time, s", showgrid=True, gridcolor="#eee", matches="x2", row=2, col=2)
     fig.update_yaxes(range=[0.0, p_top], title_text="kPa", showgrid=True, gridcolor="#eee", row=1, col=2)
     fig.update_yaxes(range=[0.0, u_top], title_text="|f| / (mu N)", showgrid=True, gridcolor="#eee", row=2, col=2)
-    return fig
+    if scene3d is not None:
+        fig.update_layout(scene=_scene3d_layout(scene3d))
+    out = fig.to_dict()
+    out["frames"] = frames
+    return out
 
 
 
@@ -287,18 +384,25 @@ table.failed td { color: #a00; }
 """
 
 
-def report_html(trajectory, *, problem, robot, human_limits, verification, chair, summary: Mapping | None = None,
+def report_html(trajectory, *, problem, robot, human_limits, verification, chair, scenario, summary: Mapping | None = None,
                 title: str = "Transfer plan report", frame_rate_Hz: float = 10.0, max_frames: int = 400) -> str:
     """The page as text (see ``write_report``)."""
-    scene = build_scene(trajectory, problem=problem, robot=robot, human_limits=human_limits, chair=chair,
+    import plotly.io as pio
+
+    from transfer_planner.world.scene import build_scene as build_world
+
+    world = build_world(scenario)
+    scene = build_scene(trajectory, problem=problem, robot=robot, human_limits=human_limits, chair=chair, world=world,
                         frame_rate_Hz=frame_rate_Hz, max_frames=max_frames)
+    scene3d = build_scene3d(trajectory, scene.index, world=world, robot=robot, human=human_limits.human)
     curves = load_curves(trajectory, human_limits)
-    fig = build_figure(trajectory, scene, curves)  # the page's <h1> carries the title
-    plot = fig.to_html(full_html=False, include_plotlyjs=True, div_id=DIV_ID, auto_play=False,
+    fig = build_figure(trajectory, scene, curves, scene3d=scene3d)  # the page's <h1> carries the title
+    plot = pio.to_html(fig, validate=False, full_html=False, include_plotlyjs=True, div_id=DIV_ID, auto_play=False,
                        config=dict(responsive=True, displaylogo=False))
     note = (f"{scene.n_frames} frames of {int(np.asarray(trajectory.t_s).size)} samples "
             f"({float(trajectory.rate_Hz):g} Hz); loads of the moving patient (exact inertia, quasi-static closure) "
-            "where the patient is carried. Robot frames are projected on the patient's plane along world x.")
+            "where the patient is carried. Robot frames are projected on the patient's plane along world x; "
+            "the 3-D view below shows the same frames in the world (drag to turn it).")
     return "\n".join([
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{_html.escape(title)}</title><style>{_STYLE}</style></head><body>",
@@ -310,7 +414,7 @@ def report_html(trajectory, *, problem, robot, human_limits, verification, chair
         "</body></html>", ""])
 
 
-def write_report(path, trajectory, *, problem, robot, human_limits, verification, chair, summary: Mapping | None = None,
+def write_report(path, trajectory, *, problem, robot, human_limits, verification, chair, scenario, summary: Mapping | None = None,
                  title: str = "Transfer plan report", frame_rate_Hz: float = 10.0, max_frames: int = 400) -> Path:
     """Write ``report.html`` atomically and return its path.
 
@@ -330,6 +434,8 @@ def write_report(path, trajectory, *, problem, robot, human_limits, verification
         ``timing.verify`` verdict on the trajectory.
     chair : ChairSpec
         ``scenario.chair`` (``seat_height_m``, ``hip_robot_m``).
+    scenario : Scenario
+        The validated scenario: its world (``world.scene.build_scene``: bed, mattress, chair) is drawn.
     summary : mapping, optional
         Further key numbers shown as a table (label → value).
     frame_rate_Hz, max_frames : float, int
@@ -339,5 +445,5 @@ def write_report(path, trajectory, *, problem, robot, human_limits, verification
     if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise InputError("trajectory.t_s", t.shape, "sample times must be finite and strictly increasing")
     text = report_html(trajectory, problem=problem, robot=robot, human_limits=human_limits, verification=verification,
-                       chair=chair, summary=summary, title=title, frame_rate_Hz=frame_rate_Hz, max_frames=max_frames)
+                       chair=chair, scenario=scenario, summary=summary, title=title, frame_rate_Hz=frame_rate_Hz, max_frames=max_frames)
     return write_text_atomic(path, text)

@@ -16,8 +16,14 @@ world point is drawn at ``x = head_side · (y - hip_y_m)``, ``z`` — its projec
 * the contacts (``human.mechanics.contact_points``) and, where the patient is carried, the forces
   on the person ``F = N (-n) + f u`` (``human.mechanics.contact_force_vectors``) from the loads
   of the moving patient (``timing.limits.HumanLimits.loads``: exact inertia, quasi-static closure);
-* bed (box up to ``bed.surface_height_m`` under the lying person) and chair (seat at
-  ``chair.seat_height_m`` at the chair's hip position, seat towards the knees, back rest behind).
+* the robot's body (the links of the shared chain: base, waist, torso) as the silhouettes of its
+  URDF collision shapes (``world.collision.robot_collision_model``: pinocchio's forward kinematics,
+  the same placement as the 3-D view), so the base is drawn where it stands: beside the bed, under
+  its frame where the clearance allows;
+* the furniture of the world (``world.scene``): the bed's frame and castor legs, the mattress and
+  every part of the chair, each the silhouette of its shape (``shape_outline``) at its real height
+  and extent. The projection runs along world ``x``, across the bed: the robot, beside the bed, is
+  drawn over its silhouette, the furniture translucent below it.
 
 Frames are a downsampled subset of the trajectory's samples (``frame_indices``: about
 ``frame_rate_Hz`` per second of trajectory, at most ``max_frames``, always the first and the
@@ -40,7 +46,7 @@ from transfer_planner.robot.ik import contact_normals
 from transfer_planner.robot.kinematics import frame_poses
 from transfer_planner.timing.limits import REGIONS
 
-__all__ = ["PERSON_POINTS", "Scene", "build_scene", "frame_indices", "pad_silhouette", "to_patient_plane"]
+__all__ = ["PERSON_POINTS", "Scene", "build_scene", "frame_indices", "pad_silhouette", "outline_of_points", "shape_outline", "to_patient_plane"]
 
 PERSON_POINTS = ("ankle", "knee", "hip", "shoulder", "head")
 """Order of the stick figure's points (drawn as one polyline)."""
@@ -49,6 +55,9 @@ FORCE_SCALE_M_PER_BW = 0.25
 """Arrow length of a force of one body weight, m."""
 
 _DISC_POINTS = 32
+
+OUTLINE_DIRECTIONS = 32
+"""Support directions of a shape's silhouette (``shape_outline``)."""
 
 
 def frame_indices(t_s, *, frame_rate_Hz: float = 10.0, max_frames: int = 400) -> np.ndarray:
@@ -97,6 +106,29 @@ def pad_silhouette(placement, centre_world, R_world, radius_m: float, length_m: 
     return np.take_along_axis(pts, k[..., None], axis=-2)
 
 
+def outline_of_points(placement, groups, n_directions: int = OUTLINE_DIRECTIONS) -> np.ndarray:
+    """Closed convex silhouettes of point groups (each ``(V, 3)`` world points) projected along world ``x``.
+
+    For each of ``n_directions`` plane directions, the extreme projected point of the group; a NaN row
+    ends each outline (plotly draws the pieces apart). ``(len(groups) · (n_directions + 2), 2)``, m.
+    """
+    phi = np.linspace(0.0, 2.0 * np.pi, n_directions + 1)
+    d = np.stack([np.cos(phi), np.sin(phi)], -1)  # (n_directions + 1, 2), closed
+    out = []
+    for pts_world in groups:
+        pts = to_patient_plane(placement, pts_world)
+        out += [pts[np.argmax(pts @ d.T, axis=0)], np.full((1, 2), np.nan)]
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def shape_outline(placement, shapes, n_directions: int = OUTLINE_DIRECTIONS) -> np.ndarray:
+    """Silhouettes of placed ``world.shapes.Shape`` s on the patient plane (``outline_of_points`` of their
+    meshes, ``report.scene3d.shape_mesh``: exact for a box, inscribed for the round primitives), m."""
+    from transfer_planner.report.scene3d import shape_mesh
+
+    return outline_of_points(placement, [shape_mesh(s).vertices_m for s in shapes], n_directions)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Scene:
     """2-D geometry of the animation frames (patient plane ``(x, z)``, m; forces N).
@@ -130,10 +162,14 @@ class Scene:
         Region → ``(m, 2)`` force on the person, N; NaN where not carried.
     force_scale_m_per_N : float
         Arrow length per newton (``FORCE_SCALE_M_PER_BW`` per body weight).
-    bed : ndarray, shape (5, 2)
-        Closed outline of the bed box.
+    robot_body : ndarray, shape (m, P, 2)
+        Silhouettes of the robot's shared-chain link shapes (base, waist, torso; ``shape_outline``).
+    bed : ndarray, shape (P, 2)
+        Silhouettes of the bed's frame and legs (``world.scene``; NaN rows separate the pieces).
+    mattress : ndarray, shape (P, 2)
+        Silhouette of the mattress.
     chair : ndarray, shape (P, 2)
-        Chair outline (seat box, legs, back rest; NaN rows separate the pieces).
+        Silhouettes of the chair's parts (seat, backrest, armrests, legs, footrest, wheels).
     chair_hip_x_m : float
         Patient-plane ``x`` of the chair's hip position, m.
     bounds : tuple of float
@@ -154,7 +190,9 @@ class Scene:
     normal: Mapping[str, np.ndarray]
     force_N: Mapping[str, np.ndarray]
     force_scale_m_per_N: float
+    robot_body: np.ndarray
     bed: np.ndarray
+    mattress: np.ndarray
     chair: np.ndarray
     chair_hip_x_m: float
     bounds: tuple[float, float, float, float]
@@ -215,28 +253,29 @@ def _chair_xy(chair) -> tuple[float, float]:
     return float(xy[0]), float(xy[1])
 
 
-def _furniture(problem, chair, person_start: np.ndarray, person_end: np.ndarray, placement) -> tuple[np.ndarray, np.ndarray, float]:
-    """Bed outline under the lying person and the chair outline at the chair's hip position."""
-    zb = problem.bed_height_m
-    x0, x1 = float(person_start[:, 0].min()) - 0.10, float(person_start[:, 0].max()) + 0.15
-    bed = np.array([[x0, 0.0], [x1, 0.0], [x1, zb], [x0, zb], [x0, 0.0]])
+def _furniture(world, chair, placement) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Silhouettes of the bed (frame and legs), the mattress and the chair; the chair hip's patient-plane ``x``."""
+    from transfer_planner.report.scene3d import static_groups
+
+    groups = static_groups(world)
     hip_y = float(_chair_xy(chair)[1])  # its world x is dropped by the projection
     xc = placement.head_side * (hip_y - placement.hip_y_m)
-    zs = float(chair.seat_height_m)
-    toward_knee = 1.0 if person_end[1, 0] >= person_end[2, 0] else -1.0
-    depth = max(0.8 * problem.human.thigh.length_m, 0.35)
-    front, back = xc + toward_knee * depth, xc - toward_knee * 0.12
-    lo, hi = min(front, back), max(front, back)
-    nan = [np.nan, np.nan]
-    chair_xy = np.array([
-        [lo, zs - 0.06], [hi, zs - 0.06], [hi, zs], [lo, zs], [lo, zs - 0.06], nan,  # seat
-        [front, zs - 0.06], [front, 0.0], nan, [back, zs - 0.06], [back, 0.0], nan,  # legs
-        [back, zs], [back - toward_knee * 0.10, zs + 0.50],  # back rest
-    ])
-    return bed, chair_xy, xc
+    return (shape_outline(placement, groups["bed"]), shape_outline(placement, groups["mattress"]),
+            shape_outline(placement, groups["chair"]), xc)
 
 
-def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_Hz: float = 10.0,
+def _robot_body(robot, placement, q_r, links) -> np.ndarray:
+    """``(m, P, 2)`` silhouettes of the robot's collision shapes on ``links`` along ``q_r`` (pinocchio forward kinematics)."""
+    from transfer_planner.report.scene3d import primitive_mesh, robot_link_poses
+
+    _, link_of, geometries, R, t = robot_link_poses(robot, q_r)
+    keep = [i for i, link in enumerate(link_of) if link in set(links)]
+    local = [primitive_mesh(geometries[i]).vertices_m for i in keep]
+    return np.stack([outline_of_points(placement, [v @ R[k, i].T + t[k, i] for i, v in zip(keep, local)])
+                     for k in range(R.shape[0])])
+
+
+def build_scene(trajectory, *, problem, robot, human_limits, chair, world, frame_rate_Hz: float = 10.0,
                 max_frames: int = 400) -> Scene:
     """The animation frames of ``trajectory`` (module docstring).
 
@@ -253,6 +292,8 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
     chair : Chair or ChairSpec
         ``seat_height_m`` and the hip's world ``(x, y)`` on the seat (``timing.transfer.Chair``'s
         ``hip_xy_m`` or ``scenario.chair``'s ``hip_robot_m``).
+    world : world.scene.Scene
+        The furniture (``world.scene.build_scene(scenario)``).
     frame_rate_Hz, max_frames : float, int
         Frame downsampling (``frame_indices``).
     """
@@ -297,9 +338,10 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
                                    np.asarray(trajectory.qdd)[sel][:, hb])
         F_back, F_thigh = contact_force_vectors(q_h[carried], loads)
         force["back"][carried], force["thigh"][carried] = F_back, F_thigh
-    bed, chair_xy, chair_x = _furniture(problem, chair, person[0], person[-1], placement)
+    bed, mattress, chair_xy, chair_x = _furniture(world, chair, placement)
+    body = _robot_body(robot, placement, q_r, torso_links)
     scale = FORCE_SCALE_M_PER_BW / max(problem.mg, 1.0)
-    drawn = [person.reshape(-1, 2), torso.reshape(-1, 2), bed, chair_xy,
+    drawn = [person.reshape(-1, 2), torso.reshape(-1, 2), body.reshape(-1, 2), bed, mattress, chair_xy,
              *(a.reshape(-1, 2) for a in arms.values()), *(o.reshape(-1, 2) for o in pad_outline.values())]
     for r, p in (("back", p_back), ("thigh", p_thigh)):
         drawn.append(np.where(np.isfinite(force[r]), p + scale * force[r], p))
@@ -312,5 +354,5 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, frame_rate_H
                  arms=frozen(arms), pad_centre=frozen(pad_centre), pad_outline=frozen(pad_outline),
                  pad_side=frozen({"back": placement.back_side, "thigh": placement.thigh_side}),
                  pad_radius_m=frozen(pad_radius), contact=frozen({"back": p_back, "thigh": p_thigh}),
-                 normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale), bed=bed, chair=chair_xy,
+                 normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale), robot_body=body, bed=bed, mattress=mattress, chair=chair_xy,
                  chair_hip_x_m=float(chair_x), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))
