@@ -8,7 +8,10 @@ in an *offline* browser context, and
   mouse events — and each move changes the drawn frame: the stick figure's SVG path, the time
   marker on the pressure curves, the caption (whose time matches the slider's current value) and
   the pixels of the scene;
-* renders something: a full-page screenshot with many distinct colours and non-white pixels.
+* renders something: a full-page screenshot with many distinct colours and non-white pixels;
+* has a 3-D view: plotly's gl3d scene with a WebGL context and its six mesh traces (floor, bed,
+  mattress, chair, and the moving robot and person), whose data *and* whose drawn WebGL vertex
+  buffers change when the slider moves (read before and after), and whose pixels change.
 
 Chromium is Debian's package (``apt-get install -y chromium``), found as ``chromium`` on ``PATH``;
 playwright's own browser download is never used. Without it the test is *skipped*, with the reason
@@ -69,7 +72,17 @@ _JS_STATE = """(id) => {
     return t ? gd.querySelector(`.trace${t.uid}`) : null;
   };
   const grip = gd.querySelector('.slider-grip-rect').getBoundingClientRect();
-  return {active: gd._fullLayout.sliders[0].active, n: gd._fullLayout.sliders[0].steps.length,
+  const meshes = gd._fullData.filter(t => t.type === 'mesh3d');
+  const sc = gd._fullLayout.scene ? gd._fullLayout.scene._scene : null;
+  const total = (a) => Array.from(a).reduce((s, v) => s + v, 0);
+  const data3d = (name) => { const t = meshes.find(m => m.name === name); return t ? total(t.x) + total(t.y) + total(t.z) : null; };
+  const drawn3d = (name) => {  // the vertex buffer plotly handed to WebGL (gl-mesh3d), not the trace's data
+    const t = meshes.find(m => m.name === name); const o = t && sc ? sc.traces[t.uid] : null;
+    return o && o.mesh && o.mesh.positions ? o.mesh.positions.reduce((s, p) => s + p[0] + p[1] + p[2], 0) : null;
+  };
+  return {mesh3d: meshes.map(t => t.name), webgl: !!(sc && sc.glplot && sc.glplot.gl instanceof WebGLRenderingContext),
+          robot3d: data3d('robot (3-D)'), person3d: data3d('person (3-D)'),
+          robot3d_drawn: drawn3d('robot (3-D)'), person3d_drawn: drawn3d('person (3-D)'),active: gd._fullLayout.sliders[0].active, n: gd._fullLayout.sliders[0].steps.length,
           person: node('person')?.querySelector('path.js-line')?.getAttribute('d') ?? null,
           marker: node('time')?.querySelector('path.js-line')?.getAttribute('d') ?? null,
           caption: node('caption')?.querySelector('text')?.textContent ?? null,
@@ -113,6 +126,17 @@ def _caption_matches_slider(state):
     return abs(t_caption - t_slider) <= 0.05 + 1e-9  # caption: 2 decimals, slider label: 1
 
 
+MESHES_3D = ("floor", "bed", "mattress", "chair", "robot (3-D)", "person (3-D)")
+"""The 3-D view's traces (``report.html``: the static furniture, then the moving meshes)."""
+
+
+def _assert_3d_moved(before, after):
+    """The moving meshes' data and their WebGL vertex buffers both changed between two slider positions."""
+    for name in ("robot3d", "person3d"):
+        assert after[name] != before[name], f"the 3-D {name[:-2]}'s trace data did not change"
+        assert after[f"{name}_drawn"] != before[f"{name}_drawn"], f"the drawn 3-D {name[:-2]} did not move"
+
+
 def test_report_page_in_headless_chromium(chromium, report_file):
     try:
         from playwright.sync_api import sync_playwright
@@ -124,7 +148,8 @@ def test_report_page_in_headless_chromium(chromium, report_file):
     with sync_playwright() as p:
         browser = _browser(p, chromium)
         try:
-            context = browser.new_context(offline=True, viewport={"width": 1400, "height": 1200})
+            # tall enough for the whole figure (the 3-D view below the 2-D one): the slider is clicked in view
+            context = browser.new_context(offline=True, viewport={"width": 1400, "height": 1900})
             page = context.new_page()
             page.on("console", lambda m: errors.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
             page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
@@ -137,6 +162,12 @@ def test_report_page_in_headless_chromium(chromium, report_file):
             assert start["active"] == 0 and start["n"] >= 50 and _caption_matches_slider(start)
             scene = page.locator(f'#{DIV_ID} .nsewdrag[data-subplot="xy"]').bounding_box()
             shot0 = _png(page.screenshot(clip=scene))
+            # the 3-D view: a WebGL scene with the furniture drawn once and the moving robot and person
+            assert start["webgl"], "no WebGL context in the 3-D scene"
+            assert sorted(start["mesh3d"]) == sorted(MESHES_3D), start["mesh3d"]
+            assert None not in (start["robot3d_drawn"], start["person3d_drawn"]), start
+            view3d = page.locator(f"#{DIV_ID} .gl-container #scene").bounding_box()
+            shot3d0 = _png(page.screenshot(clip=view3d))
 
             # a click on the rail at 60 % of its length
             rail = page.locator(f"#{DIV_ID} .slider-rail-touch-rect").bounding_box()
@@ -150,6 +181,10 @@ def test_report_page_in_headless_chromium(chromium, report_file):
             shot1 = _png(page.screenshot(clip=scene))
             changed = np.any(np.abs(shot1.astype(int) - shot0.astype(int)) > 30, axis=-1).mean()
             assert changed > 0.002, changed  # the scene's pixels changed (person, robot, arrows)
+            _assert_3d_moved(start, clicked)
+            shot3d1 = _png(page.screenshot(clip=view3d))
+            changed3d = np.any(np.abs(shot3d1.astype(int) - shot3d0.astype(int)) > 30, axis=-1).mean()
+            assert changed3d > 0.002, changed3d  # the 3-D view's pixels changed (robot, person)
 
             # a drag of the grip back to 25 %
             page.mouse.move(clicked["grip_x"], rail["y"] + 0.5 * rail["height"])
@@ -159,6 +194,7 @@ def test_report_page_in_headless_chromium(chromium, report_file):
             dragged = _wait_for_new_frame(page, clicked)
             assert abs(dragged["active"] - 0.25 * (n - 1)) <= 0.05 * n, dragged["active"]
             assert dragged["marker"] not in (start["marker"], clicked["marker"]) and _caption_matches_slider(dragged)
+            _assert_3d_moved(clicked, dragged)
 
             full = _png(page.screenshot(full_page=True))
         finally:

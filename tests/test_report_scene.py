@@ -346,3 +346,30 @@ def test_2d_robot_base_stands_where_the_kinematics_put_it_under_the_bed_frame(tr
     over = (base[..., 0].max(1) > frame[:, 0].min()) & (base[..., 0].min(1) < frame[:, 0].max())
     assert over.any()
     assert np.all(base[over][..., 1].max(-1) < frame[:, 1].min()), (box.top_m, scenario.bed.clearance_m)
+
+
+def test_furniture_nearer_the_viewer_is_drawn_over_the_robot(transfer, scene3d):
+    """head_side +1: the view looks along world -x, from beyond the bed; the robot (base at x <= 0) stands
+    behind the bed and the chair (centres at x > 0), which the page draws after (over) the robot's traces."""
+    from transfer_planner.report.html import build_figure
+    from transfer_planner.world.furniture import bed_center_m, chair_origin_m
+
+    scenario, problem, robot, human, traj, scene = transfer
+    base_x = traj.q[scene.index][:, robot.joint_names.index("base_x")]
+    assert problem.placement.head_side == 1 and base_x.max() < min(bed_center_m(scenario)[0], chair_origin_m(scenario)[0])
+    assert dict(scene.in_front) == {"bed": True, "mattress": True, "chair": True}
+    fig = build_figure(traj, scene, load_curves(traj, human), scene3d=scene3d)
+    names = [t.get("name") for t in fig["data"]]
+    for name in ("bed (frame, legs)", "mattress", "chair"):
+        assert names.index(name) > names.index("robot base and torso (collision shapes)") > names.index("person")
+    # and the frames move the 3-D robot and person with the 2-D traces, one frame per slider step
+    assert len(fig["frames"]) == len(fig["layout"]["sliders"][0]["steps"]) == scene.n_frames
+    moving = [names.index("robot (3-D)"), names.index("person (3-D)")]
+    assert all(set(moving) <= set(f["traces"]) for f in fig["frames"])
+    # with the opposite head side the robot stands nearer the viewer: the same furniture goes behind it
+    flipped = dataclasses.replace(problem.placement, head_side=-1)
+    from transfer_planner.report.scene import furniture_in_front
+    from transfer_planner.report.scene3d import static_groups
+
+    base = np.stack([base_x, np.zeros_like(base_x), np.zeros_like(base_x)], -1)
+    assert furniture_in_front(flipped, static_groups(build_world(scenario)), base) == {"bed": False, "mattress": False, "chair": False}

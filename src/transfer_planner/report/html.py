@@ -153,7 +153,7 @@ def _scene3d_layout(scene3d: Scene3D) -> dict:
     return dict(xaxis=dict(range=[x0, x1], title="world x, mm", **axis), yaxis=dict(range=[y0, y1], title="world y, mm", **axis),
                 zaxis=dict(range=[z0, z1], title="z, mm", **axis), aspectmode="manual",
                 aspectratio=dict(x=(x1 - x0) / span, y=(y1 - y0) / span, z=(z1 - z0) / span),
-                camera=dict(eye=dict(x=-0.85, y=-0.7, z=0.5), center=dict(x=0.0, y=0.0, z=-0.1)), uirevision="scene3d")
+                camera=dict(eye=dict(x=-1.0, y=-0.85, z=0.6), center=dict(x=0.0, y=0.0, z=-0.1)), uirevision="scene3d")
 
 
 def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "", scene3d: Scene3D | None = None):
@@ -180,11 +180,15 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
     x0, x1, z0, z1 = scene.bounds
     fig.add_trace(go.Scatter(x=[x0, x1], y=[0.0, 0.0], mode="lines", line=dict(color="#555", width=1.5), name="floor",
                              hoverinfo="skip", showlegend=False), 1, 1)
-    for name, outline, fill, line in (("bed (frame, legs)", scene.bed, "rgba(150,150,150,0.30)", "#888"),
-                                      ("mattress", scene.mattress, "rgba(120,160,200,0.30)", "#7a9cc0"),
-                                      ("chair", scene.chair, "rgba(140,86,75,0.25)", "#8c564b")):
-        fig.add_trace(go.Scatter(x=_f32(outline[:, 0]), y=_f32(outline[:, 1]), mode="lines", fill="toself", fillcolor=fill,
-                                 line=dict(color=line, width=1), name=name, hoverinfo="name"), 1, 1)
+    def furniture(front: bool) -> None:  # the furniture behind the robot before it, the one in front after it
+        for key, name, outline, fill, line in (("bed", "bed (frame, legs)", scene.bed, "rgba(150,150,150,0.30)", "#888"),
+                                               ("mattress", "mattress", scene.mattress, "rgba(120,160,200,0.30)", "#7a9cc0"),
+                                               ("chair", "chair", scene.chair, "rgba(140,86,75,0.25)", "#8c564b")):
+            if scene.in_front[key] == front:
+                fig.add_trace(go.Scatter(x=_f32(outline[:, 0]), y=_f32(outline[:, 1]), mode="lines", fill="toself",
+                                         fillcolor=fill, line=dict(color=line, width=1), name=name, hoverinfo="name"), 1, 1)
+
+    furniture(front=False)
     # -- animated scene (order = _frame_traces) ---------------------------------------------------------
     first = len(fig.data)
     fig.add_trace(go.Scatter(mode="lines+markers", line=dict(color="#222", width=4), marker=dict(size=6), name="person"), 1, 1)
@@ -205,6 +209,7 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
     fig.add_trace(go.Scatter(x=[x0 + 0.03], y=[z1 - 0.03], mode="text", textposition="bottom right", showlegend=False,
                              hoverinfo="skip", name="caption"), 1, 1)
     n_scene = len(fig.data) - first
+    furniture(front=True)
     # -- curves ------------------------------------------------------------------------------------
     t = curves.t_s
     p_top = _top([curves.peak_kPa[r] for r in REGIONS] + [b[1] for b in curves.band_kPa.values()]

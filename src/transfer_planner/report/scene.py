@@ -22,8 +22,9 @@ world point is drawn at ``x = head_side · (y - hip_y_m)``, ``z`` — its projec
   its frame where the clearance allows;
 * the furniture of the world (``world.scene``): the bed's frame and castor legs, the mattress and
   every part of the chair, each the silhouette of its shape (``shape_outline``) at its real height
-  and extent. The projection runs along world ``x``, across the bed: the robot, beside the bed, is
-  drawn over its silhouette, the furniture translucent below it.
+  and extent. The projection runs along world ``x``: furniture nearer the viewer than the robot's
+  base (``furniture_in_front``; for ``head_side`` +1 the viewer stands at world ``+x``, beyond the
+  bed) is drawn translucent over the robot, which shows through it, behind; other furniture below it.
 
 Frames are a downsampled subset of the trajectory's samples (``frame_indices``: about
 ``frame_rate_Hz`` per second of trajectory, at most ``max_frames``, always the first and the
@@ -172,6 +173,9 @@ class Scene:
         Silhouettes of the chair's parts (seat, backrest, armrests, legs, footrest, wheels).
     chair_hip_x_m : float
         Patient-plane ``x`` of the chair's hip position, m.
+    in_front : Mapping[str, bool]
+        ``bed``, ``mattress``, ``chair`` → whether that furniture is nearer the viewer than the robot's
+        base (``furniture_in_front``): drawn over the robot, which then shows through it, behind.
     bounds : tuple of float
         ``(x_min, x_max, z_min, z_max)`` enclosing everything drawn, m.
     """
@@ -195,6 +199,7 @@ class Scene:
     mattress: np.ndarray
     chair: np.ndarray
     chair_hip_x_m: float
+    in_front: Mapping[str, bool]
     bounds: tuple[float, float, float, float]
 
     @property
@@ -262,6 +267,24 @@ def _furniture(world, chair, placement) -> tuple[np.ndarray, np.ndarray, np.ndar
     xc = placement.head_side * (hip_y - placement.hip_y_m)
     return (shape_outline(placement, groups["bed"]), shape_outline(placement, groups["mattress"]),
             shape_outline(placement, groups["chair"]), xc)
+
+
+def viewer_depth_m(placement, p_world) -> np.ndarray:
+    """Depth of world points towards the viewer of the patient-plane view, m (larger: nearer).
+
+    The view's screen axes are patient ``x`` (world ``head_side · y``) to the right and ``z`` up, so
+    the viewer looks along ``-head_side · x`` from the ``+head_side · x`` side (right × up = out of
+    the screen); the depth is ``head_side · x``.
+    """
+    return placement.head_side * np.asarray(p_world, float)[..., 0]
+
+
+def furniture_in_front(placement, groups, base_origins_world) -> dict[str, bool]:
+    """Per furniture group (name → shapes), whether its shapes' mean centre is nearer the viewer than the
+    robot base's mean position over the frames (``viewer_depth_m``)."""
+    robot = float(np.mean(viewer_depth_m(placement, base_origins_world)))
+    return {name: bool(shapes) and float(np.mean([viewer_depth_m(placement, s.pose.translation_m) for s in shapes])) > robot
+            for name, shapes in groups.items()}
 
 
 def _robot_body(robot, placement, q_r, links) -> np.ndarray:
@@ -339,6 +362,9 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, world, frame
         F_back, F_thigh = contact_force_vectors(q_h[carried], loads)
         force["back"][carried], force["thigh"][carried] = F_back, F_thigh
     bed, mattress, chair_xy, chair_x = _furniture(world, chair, placement)
+    from transfer_planner.report.scene3d import static_groups
+
+    in_front = furniture_in_front(placement, static_groups(world), poses[torso_links[0]][0])
     body = _robot_body(robot, placement, q_r, torso_links)
     scale = FORCE_SCALE_M_PER_BW / max(problem.mg, 1.0)
     drawn = [person.reshape(-1, 2), torso.reshape(-1, 2), body.reshape(-1, 2), bed, mattress, chair_xy,
@@ -355,4 +381,4 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, world, frame
                  pad_side=frozen({"back": placement.back_side, "thigh": placement.thigh_side}),
                  pad_radius_m=frozen(pad_radius), contact=frozen({"back": p_back, "thigh": p_thigh}),
                  normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale), robot_body=body, bed=bed, mattress=mattress, chair=chair_xy,
-                 chair_hip_x_m=float(chair_x), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))
+                 chair_hip_x_m=float(chair_x), in_front=frozen(in_front), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))
