@@ -43,11 +43,13 @@ import numpy as np
 from transfer_planner.errors import InputError
 from transfer_planner.human.mechanics import contact_force_vectors, contact_points
 from transfer_planner.planning.plots import stick_points
+from transfer_planner.report.scene3d import primitive_mesh, robot_link_poses, shape_mesh, static_groups
 from transfer_planner.robot.ik import contact_normals
 from transfer_planner.robot.kinematics import frame_poses
 from transfer_planner.timing.limits import REGIONS
 
-__all__ = ["PERSON_POINTS", "Scene", "build_scene", "frame_indices", "pad_silhouette", "outline_of_points", "shape_outline", "to_patient_plane"]
+__all__ = ["PERSON_POINTS", "Scene", "build_scene", "frame_indices", "furniture_in_front", "outline_of_points", "pad_silhouette",
+           "shape_outline", "to_patient_plane", "viewer_depth_m"]
 
 PERSON_POINTS = ("ankle", "knee", "hip", "shoulder", "head")
 """Order of the stick figure's points (drawn as one polyline)."""
@@ -125,8 +127,6 @@ def outline_of_points(placement, groups, n_directions: int = OUTLINE_DIRECTIONS)
 def shape_outline(placement, shapes, n_directions: int = OUTLINE_DIRECTIONS) -> np.ndarray:
     """Silhouettes of placed ``world.shapes.Shape`` s on the patient plane (``outline_of_points`` of their
     meshes, ``report.scene3d.shape_mesh``: exact for a box, inscribed for the round primitives), m."""
-    from transfer_planner.report.scene3d import shape_mesh
-
     return outline_of_points(placement, [shape_mesh(s).vertices_m for s in shapes], n_directions)
 
 
@@ -260,8 +260,6 @@ def _chair_xy(chair) -> tuple[float, float]:
 
 def _furniture(world, chair, placement) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Silhouettes of the bed (frame and legs), the mattress and the chair; the chair hip's patient-plane ``x``."""
-    from transfer_planner.report.scene3d import static_groups
-
     groups = static_groups(world)
     hip_y = float(_chair_xy(chair)[1])  # its world x is dropped by the projection
     xc = placement.head_side * (hip_y - placement.hip_y_m)
@@ -289,8 +287,6 @@ def furniture_in_front(placement, groups, base_origins_world) -> dict[str, bool]
 
 def _robot_body(robot, placement, q_r, links) -> np.ndarray:
     """``(m, P, 2)`` silhouettes of the robot's collision shapes on ``links`` along ``q_r`` (pinocchio forward kinematics)."""
-    from transfer_planner.report.scene3d import primitive_mesh, robot_link_poses
-
     _, link_of, geometries, R, t = robot_link_poses(robot, q_r)
     keep = [i for i, link in enumerate(link_of) if link in set(links)]
     local = [primitive_mesh(geometries[i]).vertices_m for i in keep]
@@ -362,8 +358,6 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, world, frame
         F_back, F_thigh = contact_force_vectors(q_h[carried], loads)
         force["back"][carried], force["thigh"][carried] = F_back, F_thigh
     bed, mattress, chair_xy, chair_x = _furniture(world, chair, placement)
-    from transfer_planner.report.scene3d import static_groups
-
     in_front = furniture_in_front(placement, static_groups(world), poses[torso_links[0]][0])
     body = _robot_body(robot, placement, q_r, torso_links)
     scale = FORCE_SCALE_M_PER_BW / max(problem.mg, 1.0)
@@ -380,5 +374,6 @@ def build_scene(trajectory, *, problem, robot, human_limits, chair, world, frame
                  arms=frozen(arms), pad_centre=frozen(pad_centre), pad_outline=frozen(pad_outline),
                  pad_side=frozen({"back": placement.back_side, "thigh": placement.thigh_side}),
                  pad_radius_m=frozen(pad_radius), contact=frozen({"back": p_back, "thigh": p_thigh}),
-                 normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale), robot_body=body, bed=bed, mattress=mattress, chair=chair_xy,
-                 chair_hip_x_m=float(chair_x), in_front=frozen(in_front), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))
+                 normal=frozen({"back": n_back, "thigh": n_thigh}), force_N=frozen(force), force_scale_m_per_N=float(scale),
+                 robot_body=body, bed=bed, mattress=mattress, chair=chair_xy, chair_hip_x_m=float(chair_x),
+                 in_front=frozen(in_front), bounds=(float(x_min), float(x_max), float(min(z_min, -0.02)), float(z_max)))
