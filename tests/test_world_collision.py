@@ -22,7 +22,7 @@ from transfer_planner.world.collision import (
     SELF_PAIR_MIN_TREE_DISTANCE,
     DeclaredContact,
     ShapePair,
-    build_scene,
+    build_collision_scene,
     coal_geometry,
     distance_request,
     robot_collision_model,
@@ -385,7 +385,7 @@ def test_person_shapes_move_per_sample(robot):
     h = report.checked[0]
     assert h.time_min_s == 1.0 and h.min_distance_m == pytest.approx(0.35, abs=GEOMETRY_TOL_M)
     np.testing.assert_allclose(h.point_b_m, [4.95, 0.0, 1.0], atol=1e-7)
-    scene = build_scene(robot, ball(0.0), [wall], [("person.ball", "room.wall")])
+    scene = build_collision_scene(robot, ball(0.0), [wall], [("person.ball", "room.wall")])
     with pytest.raises(InputError, match="person.ball"):  # only poses may change, not sizes
         scene.update(q[0], [Shape("person.ball", Sphere(0.2))])
     with pytest.raises(InputError, match="once each"):

@@ -46,7 +46,7 @@ import numpy as np
 
 from transfer_planner.errors import InputError
 from transfer_planner.human.model import HumanModel
-from transfer_planner.world.shapes import Box, Capsule, Pose, Shape, Sphere, pose_from_axis
+from transfer_planner.world.shapes import Box, Capsule, Pose, Shape, Sphere
 
 MEASURES = (
     "chestbreadth", "chestdepth", "waistbreadth", "waistdepth", "hipbreadth", "buttockdepth", "bideltoidbreadth",
@@ -175,36 +175,79 @@ class PatientPlane:
 # --------------------------------------------------------------------------------------------
 
 
-def _unit(phi: float) -> np.ndarray:
-    return np.array([math.cos(phi), math.sin(phi)])
+def _unit(phi: np.ndarray) -> np.ndarray:
+    """Link direction ``(cos phi, sin phi)``, shape (n, 2)."""
+    return np.stack([np.cos(phi), np.sin(phi)], -1)
 
 
-def _posterior_trunk(phi: float) -> np.ndarray:
-    """``n3``-type posterior normal (trunk, head-neck): ``(sin phi, -cos phi)``."""
-    return np.array([math.sin(phi), -math.cos(phi)])
+def _posterior_trunk(phi: np.ndarray) -> np.ndarray:
+    """``n3``-type posterior normal (trunk, head-neck): ``(sin phi, -cos phi)``, shape (n, 2)."""
+    return np.stack([np.sin(phi), -np.cos(phi)], -1)
 
 
-def _posterior_leg(phi: float) -> np.ndarray:
-    """``n1``-type posterior normal (thigh, shank): ``(-sin phi, cos phi)``."""
-    return np.array([-math.sin(phi), math.cos(phi)])
+def _posterior_leg(phi: np.ndarray) -> np.ndarray:
+    """``n1``-type posterior normal (thigh, shank): ``(-sin phi, cos phi)``, shape (n, 2)."""
+    return np.stack([-np.sin(phi), np.cos(phi)], -1)
 
 
-def _link_box(name, plane, start_xz, u, n, length, breadth, depth, e_posterior) -> Shape:
-    """Box along ``u`` from ``start_xz`` over ``length``; posterior face ``e_posterior`` behind the line."""
-    center_xz = start_xz + 0.5 * length * u + (e_posterior - 0.5 * depth) * n
-    x_w, y_w, z_w = plane.direction(u), plane.direction((0.0, 0.0), 1.0), plane.direction(n)
-    rotation = np.column_stack([x_w, y_w, np.cross(x_w, y_w)])
-    if not np.allclose(rotation[:, 2], z_w, atol=1e-12):
-        raise AssertionError("box axes: length x left must be the posterior normal")
-    return Shape(name, Box((0.5 * length, 0.5 * breadth, 0.5 * depth)), Pose(rotation, plane.to_world(center_xz)))
+def _points(plane: PatientPlane, xz: np.ndarray, left: float = 0.0) -> np.ndarray:
+    """``PatientPlane.to_world`` of ``(n, 2)`` patient-plane points, shape (n, 3)."""
+    hs = plane.head_side
+    return np.stack([np.full(xz.shape[0], plane.plane_x_m + hs * left), plane.hip_y_m + hs * xz[:, 0], xz[:, 1]], -1)
 
 
-def _capsule(name, plane, a_xz, b_xz, radius, left=0.0) -> Shape:
-    a, b = plane.to_world(a_xz, left), plane.to_world(b_xz, left)
-    half = 0.5 * float(np.linalg.norm(b - a))
-    if half <= 1e-9:
-        return Shape(name, Capsule(radius, 1e-6), Pose(translation_m=0.5 * (a + b)))
-    return Shape(name, Capsule(radius, half), pose_from_axis(a, b))
+def _directions(plane: PatientPlane, v: np.ndarray) -> np.ndarray:
+    """``PatientPlane.direction`` of ``(n, 2)`` in-plane vectors, shape (n, 3)."""
+    hs = plane.head_side
+    return np.stack([np.zeros(v.shape[0]), hs * v[:, 0], v[:, 1]], -1)
+
+
+def _in_plane_frame(plane: PatientPlane, along: np.ndarray) -> np.ndarray:
+    """Rotations ``[x, y, x × y]`` (n, 3, 3) with ``x`` the in-plane ``along`` and ``y`` the person's left."""
+    x_w = _directions(plane, along)
+    y_w = np.broadcast_to(np.array([float(plane.head_side), 0.0, 0.0]), x_w.shape)
+    return np.stack([x_w, y_w, np.cross(x_w, y_w)], -1)
+
+
+def _axis_frames(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``shapes.pose_from_axis`` rotations of the axes ``a → b`` (n, 3) each, shape (n, 3, 3)."""
+    z = b - a
+    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
+    helper = np.where((np.abs(z[:, 0]) < 0.9)[:, None], np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    x = np.cross(helper, z)
+    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    return np.stack([x, np.cross(z, x), z], -1)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class BodyMotion:
+    """The person's shapes along ``n`` postures: fixed geometry, one placement per posture.
+
+    Attributes
+    ----------
+    names : tuple of str
+        ``person.<part>`` (``body_shapes`` order).
+    geometries : tuple of Geometry
+        Each shape's primitive (the link lengths are fixed, so are the sizes).
+    rotations : ndarray, shape (n, k, 3, 3)
+        World rotation of shape ``j`` at posture ``i``.
+    translations_m : ndarray, shape (n, k, 3)
+        World position of its origin, m.
+    """
+
+    names: tuple[str, ...]
+    geometries: tuple
+    rotations: np.ndarray
+    translations_m: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.rotations.shape[0])
+
+    def shapes(self, i: int) -> tuple[Shape, ...]:
+        """The shapes at posture ``i`` (validated ``Shape`` objects)."""
+        return tuple(Shape(name, g, Pose(self.rotations[i, j], self.translations_m[i, j]))
+                     for j, (name, g) in enumerate(zip(self.names, self.geometries)))
 
 
 def body_shapes(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions | None = None) -> tuple[Shape, ...]:
@@ -228,10 +271,31 @@ def body_shapes(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions 
         ``person.upper_arm_left/right``, ``person.forearm_left/right``, ``person.thigh_left/right``,
         ``person.shank_left/right``, ``person.foot_left/right``.
     """
-    q = np.asarray(q, float).reshape(6)
+    return body_motion(human, np.asarray(q, float).reshape(1, 6), plane, dims).shapes(0)
+
+
+def body_motion(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions | None = None,
+                offsets_m=None) -> BodyMotion:
+    """The person's shapes at every posture of ``q`` (``body_shapes`` for many postures at once).
+
+    Parameters
+    ----------
+    human, plane, dims
+        As in ``body_shapes``.
+    q : array_like, shape (n, 6)
+        Postures in the patient plane (m, m, rad ×4).
+    offsets_m : array_like, shape (n, 3), optional
+        World translation of the patient plane per posture (``TransferTrajectory.plane_offset_m``), m.
+
+    Returns
+    -------
+    BodyMotion
+    """
+    q = np.asarray(q, float).reshape(-1, 6)
+    n = q.shape[0]
     d = body_dimensions(human.sex, human.height_m, human.mass_kg) if dims is None else dims
-    hip = q[:2]
-    phi3, phi1, phi2, phi4 = q[2:]
+    hip = q[:, :2]
+    phi3, phi1, phi2, phi4 = q[:, 2], q[:, 3], q[:, 4], q[:, 5]
     u3, u1, u2, u4 = _unit(phi3), _unit(phi1), _unit(phi2), _unit(phi4)
     n3, n1, n2, n4 = _posterior_trunk(phi3), _posterior_leg(phi1), _posterior_leg(phi2), _posterior_trunk(phi4)
     e_b, e_t = human.surfaces.e_back_m, human.surfaces.e_thigh_m
@@ -239,7 +303,32 @@ def body_shapes(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions 
     knee = hip + human.thigh.length_m * u1
     ankle = knee + human.shank.length_m * u2
     neck = hip + l3 * u3
-    shapes: list[Shape] = []
+    names: list[str] = []
+    geometries: list = []
+    rotations: list[np.ndarray] = []
+    translations: list[np.ndarray] = []
+
+    def add(name, geometry, rotation, translation):
+        names.append(name)
+        geometries.append(geometry)
+        rotations.append(np.broadcast_to(rotation, (n, 3, 3)))
+        translations.append(translation)
+
+    def link_box(name, start_xz, u, normal, length, breadth, depth, e_posterior, left=0.0):
+        """Box along ``u`` from ``start_xz`` over ``length``; posterior face ``e_posterior`` behind the line."""
+        center_xz = start_xz + 0.5 * length * u + (e_posterior - 0.5 * depth) * normal
+        rotation = _in_plane_frame(plane, u)
+        if not np.allclose(rotation[:, :, 2], _directions(plane, normal), atol=1e-12):
+            raise AssertionError("box axes: length x left must be the posterior normal")
+        add(name, Box((0.5 * length, 0.5 * breadth, 0.5 * depth)), rotation, _points(plane, center_xz, left))
+
+    def capsule(name, a_xz, b_xz, radius, left=0.0):
+        a, b = _points(plane, a_xz, left), _points(plane, b_xz, left)
+        half = 0.5 * float(np.linalg.norm(b[0] - a[0]))  # the same for every posture: fixed link lengths
+        if half <= 1e-9:
+            add(name, Capsule(radius, 1e-6), np.eye(3), 0.5 * (a + b))
+        else:
+            add(name, Capsule(radius, half), _axis_frames(a, b), 0.5 * (a + b))
 
     # trunk: three boxes sharing the posterior plane e_b behind the hip–C7 line
     f_omph, f_xyph = TRUNK_SPLIT_FRACTIONS[human.sex]
@@ -248,30 +337,27 @@ def body_shapes(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions 
         ("abdomen", f_omph, f_xyph, "waistbreadth", "waistdepth"),
         ("chest", f_xyph, 1.0, "chestbreadth", "chestdepth"),
     ):
-        shapes.append(_link_box(f"person.{name}", plane, hip + lo * l3 * u3, u3, n3, (hi - lo) * l3, d[breadth], d[depth], e_b))
+        link_box(f"person.{name}", hip + lo * l3 * u3, u3, n3, (hi - lo) * l3, d[breadth], d[depth], e_b)
 
     # head-neck: the neck's posterior surface through C7, the head's in the back plane
     r_neck, r_head = d.radius_m("neckcircumference"), d.radius_m("headcircumference")
     l4 = human.head.length_m
     head_center = neck + max(l4 - r_head, 0.0) * u4 + (e_b - r_head) * n4
     neck_top = neck + max(l4 - r_head, 0.0) * u4
-    shapes.append(_capsule("person.neck", plane, neck - r_neck * n4, neck_top - r_neck * n4, r_neck))
-    shapes.append(Shape("person.head", Sphere(r_head), Pose(translation_m=plane.to_world(head_center))))
+    capsule("person.neck", neck - r_neck * n4, neck_top - r_neck * n4, r_neck)
+    add("person.head", Sphere(r_head), np.eye(3), _points(plane, head_center))
 
     # arms along the trunk, hanging from the shoulder towards the hip, posterior in the back plane
-    from transfer_planner.human.anthropometry import segment_parameters
-
-    seg = segment_parameters(human.sex, human.height_m, human.mass_kg, table=human.table)
+    seg = _arm_segments(human)
     r_upper, r_fore = d.radius_m("bicepscircumferenceflexed"), d.radius_m("forearmcircumferenceflexed")
     shoulder_d = SHOULDER_FRACTION[human.sex] * l3
-    elbow_d = shoulder_d - seg["upper_arm"].length_m
-    hand_d = elbow_d - seg["forearm"].length_m - seg["hand"].length_m
+    elbow_d = shoulder_d - seg["upper_arm"]
+    hand_d = elbow_d - seg["forearm"] - seg["hand"]
     lateral = 0.5 * d["bideltoidbreadth"]
     for side, sign in (("left", 1.0), ("right", -1.0)):
         for part, a_d, b_d, r in (("upper_arm", shoulder_d, elbow_d, r_upper), ("forearm", elbow_d, hand_d, r_fore)):
             off = (e_b - r) * n3
-            shapes.append(_capsule(f"person.{part}_{side}", plane, hip + a_d * u3 + off, hip + b_d * u3 + off, r,
-                                   sign * max(lateral - r_upper, r)))
+            capsule(f"person.{part}_{side}", hip + a_d * u3 + off, hip + b_d * u3 + off, r, sign * max(lateral - r_upper, r))
 
     # legs: the thighs' posterior surface e_t behind the hip–knee line
     r_thigh = 0.25 * (d["thighcircumference"] + d["lowerthighcircumference"]) / math.pi
@@ -281,17 +367,38 @@ def body_shapes(human: HumanModel, q, plane: PatientPlane, dims: BodyDimensions 
     for side, sign in (("left", 1.0), ("right", -1.0)):
         left = sign * leg_lateral
         off = (e_t - r_thigh) * n1
-        shapes.append(_capsule(f"person.thigh_{side}", plane, hip + off, knee + off, r_thigh, left))
-        shapes.append(_capsule(f"person.shank_{side}", plane, knee, ankle, r_shank, left))
+        capsule(f"person.thigh_{side}", hip + off, knee + off, r_thigh, left)
+        capsule(f"person.shank_{side}", knee, ankle, r_shank, left)
         # foot: from the heel (behind the ankle) to the toes along the anterior normal -n2, from the
         # ankle to the sole along the shank
         anterior = -n2
         center = ankle + 0.5 * foot_height * u2 + (0.5 - HEEL_FRACTION) * foot_len * anterior
-        x_w, y_w = plane.direction(anterior), plane.direction((0.0, 0.0), 1.0)
-        rotation = np.column_stack([x_w, y_w, np.cross(x_w, y_w)])
-        shapes.append(Shape(f"person.foot_{side}", Box((0.5 * foot_len, 0.5 * foot_breadth, 0.5 * foot_height)),
-                            Pose(rotation, plane.to_world(center, left))))
-    return tuple(shapes)
+        add(f"person.foot_{side}", Box((0.5 * foot_len, 0.5 * foot_breadth, 0.5 * foot_height)),
+            _in_plane_frame(plane, anterior), _points(plane, center, left))
+
+    R = np.stack(rotations, 1)
+    T = np.stack(translations, 1)
+    if offsets_m is not None:
+        off = np.asarray(offsets_m, float)
+        if off.shape != (n, 3):
+            raise InputError("offsets_m", off.shape, f"expected ({n}, 3)")
+        T = T + off[:, None, :]
+    R.setflags(write=False)
+    T.setflags(write=False)
+    return BodyMotion(tuple(names), tuple(geometries), R, T)
+
+
+def _arm_segments(human: HumanModel) -> dict[str, float]:
+    """Upper arm, forearm and hand lengths of the human model's person, m (``human.anthropometry``)."""
+    return _arm_segments_of(human.sex, float(human.height_m), float(human.mass_kg), human.table)
+
+
+@lru_cache(maxsize=64)
+def _arm_segments_of(sex: str, height_m: float, mass_kg: float, table) -> dict[str, float]:
+    from transfer_planner.human.anthropometry import segment_parameters
+
+    seg = segment_parameters(sex, height_m, mass_kg, table=table)
+    return MappingProxyType({k: seg[k].length_m for k in ("upper_arm", "forearm", "hand")})
 
 
 # --------------------------------------------------------------------------------------------

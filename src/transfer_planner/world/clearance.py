@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from transfer_planner.errors import InputError
-from transfer_planner.world.collision import ShapePair, as_pairs, build_scene
+from transfer_planner.world.collision import ShapePair, as_pairs, build_collision_scene
 from transfer_planner.world.distance import declared_mask
 from transfer_planner.world.shapes import Shape
 
@@ -127,9 +127,10 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
         Sample times, s, increasing.
     robot_q : array_like, shape (n, n_dof)
         Robot configuration per sample, our joint order.
-    person_shapes : callable ``t_s -> sequence of Shape``, or a sequence of n such sequences
+    person_shapes : callable ``t_s -> sequence of Shape``, a sequence of n such sequences, or a ``world.body.BodyMotion``
         The person's shapes at each sample (same names and sizes throughout; only poses change).
-        An empty sequence (or a callable returning one) means no person.
+        An empty sequence (or a callable returning one) means no person. A ``BodyMotion`` (one pose
+        array for every sample) is the fast path: its poses go to coal without ``Shape`` objects.
     world_shapes : sequence of Shape
         Static shapes (bed, mattress, chair, obstacles).
     pairs : iterable of ShapePair or (a, b)
@@ -146,7 +147,14 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
         raise InputError("robot_q", q.shape, f"expected one row per sample ({t.size})")
     if t.size > 1 and not np.all(np.diff(t) > 0):
         raise InputError("t_s", "not increasing", "sample times must increase")
-    if callable(person_shapes):
+    motion = person_shapes if hasattr(person_shapes, "translations_m") else None
+    if motion is not None:
+        if motion.n != t.size:
+            raise InputError("person_shapes", motion.n, f"expected one posture per sample ({t.size})")
+
+        def shapes_at(i: int):
+            return list(motion.shapes(i))
+    elif callable(person_shapes):
         def shapes_at(i: int):
             return list(person_shapes(float(t[i])))
     elif len(person_shapes) == 0:
@@ -161,12 +169,19 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
             return per_sample[i]
     pairs = as_pairs(pairs)
     first = shapes_at(0)
-    scene = build_scene(robot, first, world_shapes, pairs)
+    scene = build_collision_scene(robot, first, world_shapes, pairs)
     mask = declared_mask(pairs, declared, t)
     n, m = t.size, len(pairs)
     dist = np.empty((n, m))
+    def place(i: int) -> None:
+        if motion is not None:
+            scene.update(q[i])
+            scene.place_person(motion.rotations[i], motion.translations_m[i])
+        else:
+            scene.update(q[i], first if i == 0 else shapes_at(i))
+
     for i in range(n):
-        scene.update(q[i], first if i == 0 else shapes_at(i))
+        place(i)
         dist[i] = scene.distances()
 
     def history(k: int, rows: np.ndarray, is_declared: bool) -> PairHistory:
@@ -175,7 +190,7 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
             return PairHistory(pairs[k], is_declared, 0, math.inf, math.nan, 0.0, nan3, nan3)
         col = np.where(rows, dist[:, k], np.inf)
         i = int(np.argmin(col))
-        scene.update(q[i], shapes_at(i))
+        place(i)
         d, pa, pb = scene.witness(k)
         pa.setflags(write=False)
         pb.setflags(write=False)

@@ -43,6 +43,11 @@ EPA_TOLERANCE_M = 1e-7
 wrong depth for a cylinder in a box's corner (0.28 m instead of 0.038 m; the case is in
 tests/test_world_collision.py); 1e-7 gives it to 4e-8 m."""
 
+INVALID_DISTANCE_M = 1e3
+"""A signed distance at least this large in magnitude is a failed query, m (coal 3.0.3's EPA returns
+``-DBL_MAX`` now and then when GJK starts from the previous sample's cached guess: a capsule deep
+in a cylinder, once in the default transfer's 2,354 samples); such a pair is queried again from a fresh start."""
+
 SELF_PAIR_MIN_TREE_DISTANCE = 3
 """Robot self pairs skip links fewer than this many joints apart in the tree: the upper arm touches
 the torso at the shoulder by construction (shoulder centre on the torso's top face), as does every
@@ -99,10 +104,13 @@ class DeclaredContact:
 def as_pairs(pairs: Iterable) -> tuple[ShapePair, ...]:
     """``ShapePair``s from pairs or ``(a, b)`` tuples; duplicates (either order) are an error."""
     out: list[ShapePair] = []
+    seen: set[frozenset] = set()
     for p in pairs:
         sp = p if isinstance(p, ShapePair) else ShapePair(*p)
-        if any(sp.matches(o) for o in out):
+        key = frozenset((sp.a, sp.b))
+        if key in seen:
             raise InputError("pairs", sp.name, "listed twice")
+        seen.add(key)
         out.append(sp)
     return tuple(out)
 
@@ -359,7 +367,7 @@ def standard_pairs(robot, person_shapes: Sequence[Shape] = (), world_shapes: Seq
 class CollisionScene:
     """One pinocchio ``GeometryModel`` with the robot, the world and the person, and its active pairs.
 
-    Build with :func:`build_scene`. Not frozen: it owns the pinocchio/coal data it updates per sample.
+    Build with :func:`build_collision_scene`. Not frozen: it owns the pinocchio/coal data it updates per sample.
 
     Attributes
     ----------
@@ -400,18 +408,46 @@ class CollisionScene:
                 raise InputError(f"person_shapes.{name}", s.geometry, f"the scene was built with {self.person_geometry[name]}")
             oMg[self.index[name]] = to_se3(s.pose)
 
+    def place_person(self, rotations, translations_m) -> None:
+        """Set the person's placements from arrays, in ``person_names`` order: ``rotations`` (k, 3, 3),
+        ``translations_m`` (k, 3), m. The fast path of ``update`` for the shapes the scene was built
+        with (``world.body.BodyMotion``): no names or sizes to check. Call after ``update(robot_q)``."""
+        import pinocchio as pin
+
+        oMg = self.geometry_data.oMg
+        for j, name in enumerate(self.person_names):
+            oMg[self.index[name]] = pin.SE3(rotations[j], translations_m[j])
+
     def distances(self) -> np.ndarray:
         """Signed distance of every pair at the current placements, m, shape (n_pairs,)."""
         import pinocchio as pin
 
         pin.computeDistances(self.geometry, self.geometry_data)
-        return np.fromiter((r.min_distance for r in self.geometry_data.distanceResults), float, len(self.pairs))
+        d = np.fromiter((r.min_distance for r in self.geometry_data.distanceResults), float, len(self.pairs))
+        for k in np.flatnonzero(~(np.abs(d) < INVALID_DISTANCE_M)):
+            d[k] = self._fresh(int(k)).min_distance
+        return d
+
+    def _fresh(self, k: int):
+        """coal's ``DistanceResult`` of pair ``k`` at the current placements from a fresh query (no
+        cached GJK guess from the previous sample), pinocchio's pair order."""
+        import coal
+
+        cp = self.geometry.collisionPairs[k]
+        objs, oMg = self.geometry.geometryObjects, self.geometry_data.oMg
+        res = coal.DistanceResult()
+        coal.distance(objs[cp.first].geometry, coal.Transform3s(oMg[cp.first].rotation, oMg[cp.first].translation),
+                      objs[cp.second].geometry, coal.Transform3s(oMg[cp.second].rotation, oMg[cp.second].translation),
+                      distance_request(), res)
+        return res
 
     def witness(self, k: int) -> tuple[float, np.ndarray, np.ndarray]:
         """Pair ``k`` at the current placements: signed distance m, witness points on ``a`` and ``b`` (world, m)."""
         import pinocchio as pin
 
         res = pin.computeDistance(self.geometry, self.geometry_data, k)
+        if not abs(res.min_distance) < INVALID_DISTANCE_M:
+            res = self._fresh(k)
         p1, p2 = np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
         cp = self.geometry.collisionPairs[k]
         if cp.first != self.index[self.pairs[k].a]:  # pinocchio keeps pairs ordered by index
@@ -419,7 +455,7 @@ class CollisionScene:
         return float(res.min_distance), p1, p2
 
 
-def build_scene(robot, person_shapes: Sequence[Shape], world_shapes: Sequence[Shape], pairs) -> CollisionScene:
+def build_collision_scene(robot, person_shapes: Sequence[Shape], world_shapes: Sequence[Shape], pairs) -> CollisionScene:
     """A :class:`CollisionScene` of ``robot`` (RobotModel), the person's and the world's shapes, and ``pairs``.
 
     Every name in ``pairs`` must be a robot, person or world shape; shape names must be unique.

@@ -23,7 +23,7 @@ from transfer_planner.world.collision import (
     ShapePair,
     as_declared,
     as_pairs,
-    build_scene,
+    build_collision_scene,
 )
 from transfer_planner.world.shapes import Shape
 
@@ -116,11 +116,14 @@ def declared_mask(pairs: Sequence[ShapePair], declared, t_s) -> np.ndarray:
     """(n_samples, n_pairs) bool: pair ``k`` is a declared contact at time ``t_s[i]``."""
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
     mask = np.zeros((t.size, len(pairs)), bool)
+    column = {}
+    for k, p in enumerate(pairs):
+        column.setdefault(frozenset((p.a, p.b)), k)
     for d in as_declared(declared):
-        hits = [k for k, p in enumerate(pairs) if p.matches(d.pair)]
-        if not hits:
+        k = column.get(frozenset((d.pair.a, d.pair.b)))
+        if k is None:
             raise InputError("declared", d.pair.name, "is not one of the checked pairs")
-        mask[:, hits[0]] |= d.active(t)
+        mask[:, k] |= d.active(t)
     return mask
 
 
@@ -147,6 +150,6 @@ def clearances(robot_q, person_shapes: Sequence[Shape], world_shapes: Sequence[S
     ClearanceReport
     """
     pairs = as_pairs(pairs)
-    scene = build_scene(robot, person_shapes, world_shapes, pairs)
+    scene = build_collision_scene(robot, person_shapes, world_shapes, pairs)
     scene.update(robot_q, person_shapes)
     return scene_report(scene, declared_mask(pairs, declared, [t_s])[0])
