@@ -459,13 +459,16 @@ class LimitsSpec(_Strict):
     ``N_min_N``: smallest normal force at each contact (the forearm keeps touching), N;
     ``strength_fraction``: largest fraction of the person's maximum isometric hip strength
     (Anderson et al. 2007) their active hip moment may use; ``head_acceleration_m_s2``: largest
-    head acceleration during the motion.
+    head acceleration during the motion; ``world_clearance_m``: the clearance every pair of the robot,
+    the person, the bed, the chair and the floor must keep outside its declared contacts (issue 15;
+    ``world.check``: reported by ``plan`` and ``verify``, not yet planned around).
     """
 
     pressure_kPa: PressureLimitsSpec = Field(default_factory=PressureLimitsSpec)
     N_min_N: _num(0.0, 500.0, "N") = 20.0
     strength_fraction: _num(0.0, 1.0) = 0.5
     head_acceleration_m_s2: _num(0.0, 20.0, "m/s^2", low_open=True) = HEAD_ACCELERATION_DEFAULT
+    world_clearance_m: _num(0.0, 0.3, "m") = 0.03
 
 
 class BackPressureSpec(_Strict):

@@ -20,7 +20,11 @@ and ``DIR`` gets, only when everything has been computed (staged, then swapped i
   (``timing.plots``), ``report.html`` (``report``: one offline page, the animated transfer with a
   time slider linked to the pressure and friction curves, key numbers, the verification verdict;
   written for a rejected trajectory too, marked FAILED), and ``plan.json`` gets a ``trajectory``
-  section (per-phase and per-segment durations, the verification report, geometry, warnings).
+  section (per-phase and per-segment durations, the verification report, geometry, warnings);
+* with a trajectory: the world check (``world.check``, issue 15): the pairs of the robot, the person,
+  the bed, the chair and the floor closer than ``limits.world_clearance_m`` are named on stdout and in
+  plan.json's ``world`` section, with the declared contacts' windows. A report: the transfer is not
+  yet planned around the world (``"planned_around": false``), and the exit code does not depend on it.
 
 Exit codes: 0 a feasible plan (and, when built, a verified trajectory); 3 no plan satisfies every
 constraint (the least-violating plan is written, marked ``"status": "infeasible"``, and the
@@ -181,6 +185,10 @@ def run(args: argparse.Namespace) -> int:
                            figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start,
                            warm_start_other=warm_other)
     payload["trajectory"] = transfer.payload
+    from transfer_planner.cli.verify import world_report
+
+    world = world_report(case, transfer.trajectory, problem.placement.robot if problem.with_robot else None)  # issue 15: a report
+    payload["world"] = world.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:
             from transfer_planner.timing import plots as tplots
@@ -212,8 +220,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         summary = _summary(run_, str(args.scenario), out.path, files + figures)
         head, _, written = summary.rpartition("\n")
-        print("\n".join([head, *transfer.lines, written]) if transfer.lines else summary)
-    return 0 if run_.feasible and transfer.ok else EXIT_INFEASIBLE
+        print("\n".join([head, *transfer.lines, *world.lines, written]) if transfer.lines or world.lines else summary)
+    return 0 if run_.feasible and transfer.ok and not world.blocks else EXIT_INFEASIBLE
 
 
 @dataclasses.dataclass(frozen=True)

@@ -21,6 +21,11 @@ the set-down in both directions: ``placement/seat_gap`` (ended short of the seat
 (the hip set down elsewhere than on the chair's hip place), and the file's contacts within the
 scenario's contact bounds (``contact/<region>/bounds``: e.g. a back contact beyond a shorter upper body).
 
+The world check (``world.check``, issue 15): every named pair of the robot, the person, the bed, the
+chair and the floor along the file, the pairs closer than ``limits.world_clearance_m`` named with
+their clearance and time, the declared contacts in their windows (``world`` in ``--json``). It is a
+report: the transfer is not yet planned around the world, and it does not change the exit code.
+
 Exit codes: 0 every limit holds; 3 a limit is violated (the worst ones are named with the joint
 or contact and the time); 2 bad input (one line: the file, the line, the column or metadata field);
 1 an operating-system failure.
@@ -29,6 +34,7 @@ or contact and the time); 2 bad input (one line: the file, the line, the column 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 
 EXIT_VIOLATED = 3
@@ -48,6 +54,28 @@ def report_dict(report) -> dict:
             "n_samples": report.n_samples, "dt_s": report.dt_s, "violated": list(report.violated),
             "checks": {name: {"value": c.value, "limit": c.limit, "margin": c.margin, "unit": c.unit, "time_s": c.time_s, "ok": c.ok}
                        for name, c in report.checks.items()}}
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldReport:
+    """The world check of a trajectory for ``plan``/``verify``: the JSON section, the summary lines and
+    whether it fails the command (``world.check.WORLD_CHECK_IS_GATE``; a report until the transfer is
+    planned around the world, issue 15)."""
+
+    payload: dict
+    lines: tuple
+    blocks: bool = False
+    check: object = None
+
+
+def world_report(case, trajectory, robot) -> WorldReport:
+    """``world.check.check_transfer_world`` of ``trajectory`` with the scenario's ``limits.world_clearance_m``."""
+    if trajectory is None or robot is None:
+        return WorldReport({"status": "skipped", "reason": "no trajectory"}, ())
+    from transfer_planner.world.check import check_transfer_world
+
+    check = check_transfer_world(case, trajectory, robot, clearance_m=case.scenario.limits.world_clearance_m)
+    return WorldReport(check.to_dict(), tuple(check.summary_lines()), check.blocks, check)
 
 
 def describe_violations(report, limit: int = 10) -> list[str]:
@@ -80,9 +108,11 @@ def run(args: argparse.Namespace) -> int:
     human = verification_limits(problem, trajectory.d_back_m, trajectory.d_thigh_m, scenario.limits.head_acceleration_m_s2)
     report = verify_transfer(trajectory, case.robot, human, chair=Chair.from_scenario(scenario), clearance_m=problem.bed_clearance_m,
                              bed_height_m=problem.bed_height_m, contact_bounds_m=problem.contact_bounds_m)
+    world = world_report(case, trajectory, case.robot)  # issue 15: a report, not yet a gate
     if args.json:
         doc = report_dict(report) | {"scenario": {"source": str(args.scenario), "sha256": scenario.sha256(),
-                                                  "file_scenario_sha256": meta.scenario_sha256, "same_scenario": same}}
+                                                  "file_scenario_sha256": meta.scenario_sha256, "same_scenario": same},
+                                     "world": world.payload}
         print(json.dumps(doc, indent=2, allow_nan=False))
     else:
         verdict = "every limit holds" if report.success else "VIOLATED"
@@ -98,7 +128,9 @@ def run(args: argparse.Namespace) -> int:
               f"{'reference recruitment' if problem.patient_mode == 'cooperative' else 'passive hip'} closure)")
         for line in describe_violations(report):
             print(line)
-    return 0 if report.success else EXIT_VIOLATED
+        for line in world.lines:
+            print(line)
+    return 0 if report.success and not world.blocks else EXIT_VIOLATED
 
 
 def check_metadata(meta, scenario, robot, source: str, scenario_source: str) -> None:

@@ -49,6 +49,10 @@ NOT_PLANNED_AROUND = ("the transfer is not yet planned around the bed, chair and
 ROBOT_ON_FLOOR = "the robot's base stands on the floor"
 """Reason of the declared contact robot base ↔ floor (the whole transfer)."""
 
+BROAD_PHASE_MARGIN_M = 0.10
+"""coal is asked for a pair only within ``clearance + BROAD_PHASE_MARGIN_M`` of its bounding boxes
+(``world.clearance.trajectory_clearances``' broad phase): every clearance below that is exact, m."""
+
 SUMMARY_PAIRS = 5
 """Worst pairs printed by the CLI summaries."""
 
@@ -88,8 +92,8 @@ class PairResult:
         return f"{self.first}{PAIR_SEPARATOR}{self.second}"
 
     def describe(self) -> str:
-        """``robot.x<->person.y -0.138 m at 4.27 s (lift_off)``."""
-        return f"{self.name} {self.min_clearance_m:+.3f} m at {self.time_s:.2f} s ({self.segment})"
+        """``robot.x<->person.y -0.138 m at 4.27 s (lift_off)`` (negative: penetrating)."""
+        return f"{self.name} {self.min_clearance_m:.3f} m at {self.time_s:.2f} s ({self.segment})"
 
     def to_dict(self) -> dict:
         return {"pair": self.name, "min_clearance_m": self.min_clearance_m, "penetration_m": self.penetration_m,
@@ -182,7 +186,7 @@ class WorldCheck:
         if not v:
             return ""
         w = v[0]
-        return (f"world/{w.name}: clearance {w.min_clearance_m:+.3f} m < {self.clearance_m:g} m at t = {w.time_s:.2f} s "
+        return (f"world/{w.name}: clearance {w.min_clearance_m:.3f} m < {self.clearance_m:g} m at t = {w.time_s:.2f} s "
                 f"({w.segment}); {len(v)} pair{'s' if len(v) != 1 else ''} closer than {self.clearance_m:g} m")
 
     @property
@@ -195,8 +199,10 @@ class WorldCheck:
         v = self.violations
         lines = [f"world     {p.describe()}" for p in v[:limit]]
         if v:
-            lines.append(f"warning   world: {len(v)} pairs closer than {self.clearance_m:g} m (worst {v[0].describe()}); "
-                         "the transfer is not yet planned around the bed, chair and body (issue 15)")
+            w = v[0]
+            lines.append(f"warning   world: {len(v)} pairs closer than {self.clearance_m:g} m (worst {w.name} "
+                         f"{w.min_clearance_m:.3f} m at {w.time_s:.2f} s, {w.segment}); the transfer is not yet planned "
+                         "around the bed, chair and body (issue 15)")
         else:
             lines.insert(0, f"world     every one of {self.n_pairs} pairs keeps {self.clearance_m:g} m; the transfer is not "
                             "yet planned around the bed, chair and body (issue 15)")
@@ -323,7 +329,7 @@ def check_transfer_world(case_or_scenario, trajectory, robot, *, clearance_m: fl
         contacts.append(_Intended(base, "floor", "always", ROBOT_ON_FLOOR))
     t_s = np.asarray(trajectory.t_s, float)
     q_robot = np.asarray(trajectory.q, float)[:, : robot.n_dof]
-    tc = trajectory_clearances(robot, t_s, q_robot, motion, world, pairs, declared)
+    tc = trajectory_clearances(robot, t_s, q_robot, motion, world, pairs, declared, broad_phase_m=clearance_m + BROAD_PHASE_MARGIN_M)
 
     seg_index = trajectory.segment_index()
     sample_of = {float(v): i for i, v in enumerate(t_s)}

@@ -20,6 +20,9 @@ from transfer_planner.world.collision import ShapePair, as_pairs, build_collisio
 from transfer_planner.world.distance import declared_mask
 from transfer_planner.world.shapes import Shape
 
+BROAD_PHASE_BLOCK = 20
+"""Samples per broad-phase block of ``trajectory_clearances`` (0.2 s at 100 Hz)."""
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class PairHistory:
@@ -73,6 +76,8 @@ class TrajectoryClearances:
         Each pair over its undeclared samples (pairs never undeclared are left out).
     contacts : tuple of PairHistory
         Each declared pair over its declared samples.
+    exact : ndarray of bool, shape (n, n_pairs)
+        ``distances_m`` is coal's (else a lower bound of the broad phase, at least ``broad_phase_m``).
     """
 
     t_s: np.ndarray
@@ -81,6 +86,7 @@ class TrajectoryClearances:
     declared: np.ndarray
     checked: tuple[PairHistory, ...]
     contacts: tuple[PairHistory, ...]
+    exact: np.ndarray | None = None
 
     def violations(self, margin_m: float = 0.0) -> tuple[PairHistory, ...]:
         """Checked pairs whose minimum clearance is below ``margin_m`` (m), the deepest first."""
@@ -117,7 +123,8 @@ def robot_samples(trajectory, robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], Sequence[Shape]] | Sequence,
-                          world_shapes: Sequence[Shape], pairs, declared=()) -> TrajectoryClearances:
+                          world_shapes: Sequence[Shape], pairs, declared=(), *, broad_phase_m: float | None = None,
+                          block: int = BROAD_PHASE_BLOCK) -> TrajectoryClearances:
     """Signed distances of ``pairs`` at every sample of a trajectory.
 
     Parameters
@@ -135,6 +142,14 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
         Static shapes (bed, mattress, chair, obstacles).
     pairs : iterable of ShapePair or (a, b)
     declared : iterable of DeclaredContact or (a, b)
+    broad_phase_m : float, optional
+        Skip coal where it cannot matter: over each ``block`` of samples, a pair whose axis-aligned
+        bounding boxes (the union over the block) stay at least this far apart is not queried; its
+        ``distances_m`` there hold that box distance, a lower bound of the true distance (≥
+        ``broad_phase_m``; ``TrajectoryClearances.exact`` is ``False``). Every distance below
+        ``broad_phase_m`` is exact. ``None``: every pair at every sample.
+    block : int
+        Samples per broad-phase block.
 
     Returns
     -------
@@ -180,9 +195,28 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
         else:
             scene.update(q[i], first if i == 0 else shapes_at(i))
 
-    for i in range(n):
-        place(i)
-        dist[i] = scene.distances()
+    exact = np.ones((n, m), bool)
+    if broad_phase_m is None:
+        for i in range(n):
+            place(i)
+            dist[i] = scene.distances()
+    else:
+        if not (math.isfinite(broad_phase_m) and broad_phase_m > 0.0) or int(block) < 1:
+            raise InputError("broad_phase_m", (broad_phase_m, block), "expected a positive distance and a block of >= 1 samples")
+        lower = _block_lower_bounds(scene, n, place, int(block))
+        for b, start in enumerate(range(0, n, int(block))):
+            active = lower[b] < broad_phase_m
+            rows = slice(start, min(start + int(block), n))
+            dist[rows] = lower[b]
+            exact[rows] = active
+            ks = np.flatnonzero(active)
+            if ks.size == 0:
+                continue
+            scene.activate(active)
+            for i in range(rows.start, rows.stop):
+                place(i)
+                dist[i, ks] = scene.distances(ks)
+        scene.activate(np.ones(m, bool))
 
     def history(k: int, rows: np.ndarray, is_declared: bool) -> PairHistory:
         if not rows.any():
@@ -194,13 +228,65 @@ def trajectory_clearances(robot, t_s, robot_q, person_shapes: Callable[[float], 
         d, pa, pb = scene.witness(k)
         pa.setflags(write=False)
         pb.setflags(write=False)
-        return PairHistory(pairs[k], is_declared, int(rows.sum()), float(col[i]), float(t[i]),
-                           max(0.0, -float(col[i])), pa, pb)
+        value = float(col[i]) if exact[i, k] else float(d)  # a box bound: the exact distance there (>= broad_phase_m)
+        return PairHistory(pairs[k], is_declared, int(rows.sum()), value, float(t[i]), max(0.0, -value), pa, pb)
 
     checked = tuple(history(k, ~mask[:, k], False) for k in range(m) if (~mask[:, k]).any())
     contacts = tuple(history(k, mask[:, k], True) for k in range(m) if mask[:, k].any())
     t.setflags(write=False)
     dist.setflags(write=False)
     mask.setflags(write=False)
+    exact.setflags(write=False)
     return TrajectoryClearances(t_s=t, pairs=pairs, distances_m=dist, declared=mask, checked=checked,
-                                contacts=contacts)
+                                contacts=contacts, exact=exact)
+
+
+def _block_lower_bounds(scene, n: int, place, block: int) -> np.ndarray:
+    """``(n_blocks, n_pairs)``: the distance between each pair's axis-aligned bounding boxes, the union
+    over each block of ``block`` samples (a lower bound of the pair's distance at every sample of it), m."""
+    from transfer_planner.world.collision import shape_geometry
+
+    objs = scene.geometry.geometryObjects
+    g = len(objs)
+    geometries = [shape_geometry(o.geometry) for o in objs]
+    R = np.empty((n, g, 3, 3))
+    T = np.empty((n, g, 3))
+    for i in range(n):
+        place(i)
+        for j, M in enumerate(scene.geometry_data.oMg):
+            R[i, j] = M.rotation
+            T[i, j] = M.translation
+    half = np.empty((n, g, 3))
+    for j, geom in enumerate(geometries):
+        half[:, j] = aabb_half_extents(geom, R[:, j])
+    lo, hi = T - half, T + half
+    nb = -(-n // block)
+    pad = nb * block - n
+    if pad:
+        lo = np.concatenate([lo, np.repeat(lo[-1:], pad, 0)])
+        hi = np.concatenate([hi, np.repeat(hi[-1:], pad, 0)])
+    lo = lo.reshape(nb, block, g, 3).min(1)
+    hi = hi.reshape(nb, block, g, 3).max(1)
+    cps = scene.geometry.collisionPairs
+    ia = np.array([cp.first for cp in cps], int)
+    ib = np.array([cp.second for cp in cps], int)
+    gap = np.maximum(np.maximum(lo[:, ib] - hi[:, ia], lo[:, ia] - hi[:, ib]), 0.0)
+    return np.linalg.norm(gap, axis=-1)
+
+
+def aabb_half_extents(geometry, rotation) -> np.ndarray:
+    """Half extents along world ``x, y, z`` of the axis-aligned box around a primitive with the rotations
+    ``rotation`` (k, 3, 3), shape (k, 3), m (exact for every ``world.shapes`` primitive)."""
+    from transfer_planner.world.shapes import Box, Capsule, Cylinder, Sphere
+
+    R = np.asarray(rotation, float)
+    if isinstance(geometry, Box):
+        return np.abs(R) @ np.asarray(geometry.half_extents_m)
+    if isinstance(geometry, Sphere):
+        return np.full(R.shape[:-2] + (3,), geometry.radius_m)
+    axis = np.abs(R[..., :, 2])
+    if isinstance(geometry, Capsule):
+        return axis * geometry.half_length_m + geometry.radius_m
+    if isinstance(geometry, Cylinder):
+        return axis * geometry.half_length_m + geometry.radius_m * np.sqrt(np.maximum(0.0, 1.0 - axis**2))
+    raise InputError("shape.geometry", type(geometry).__name__, "expected Sphere, Capsule, Cylinder or Box")

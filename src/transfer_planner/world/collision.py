@@ -418,15 +418,30 @@ class CollisionScene:
         for j, name in enumerate(self.person_names):
             oMg[self.index[name]] = pin.SE3(rotations[j], translations_m[j])
 
-    def distances(self) -> np.ndarray:
-        """Signed distance of every pair at the current placements, m, shape (n_pairs,)."""
+    def distances(self, pairs=None) -> np.ndarray:
+        """Signed distance of every pair at the current placements, m, shape (n_pairs,); of the pair
+        indices ``pairs`` only (the active ones, ``activate``), shape (len(pairs),)."""
         import pinocchio as pin
 
         pin.computeDistances(self.geometry, self.geometry_data)
-        d = np.fromiter((r.min_distance for r in self.geometry_data.distanceResults), float, len(self.pairs))
-        for k in np.flatnonzero(~(np.abs(d) < INVALID_DISTANCE_M)):
-            d[k] = self._fresh(int(k)).min_distance
+        results = self.geometry_data.distanceResults
+        if pairs is None:
+            d = np.fromiter((r.min_distance for r in results), float, len(self.pairs))
+            ks = range(len(self.pairs))
+        else:
+            ks = [int(k) for k in pairs]
+            d = np.fromiter((results[k].min_distance for k in ks), float, len(ks))
+        for j in np.flatnonzero(~(np.abs(d) < INVALID_DISTANCE_M)):
+            d[j] = self._fresh(ks[int(j)]).min_distance
         return d
+
+    def activate(self, active) -> None:
+        """Query only the pairs where ``active`` (n_pairs,) bool is set in ``distances``."""
+        g = self.geometry_data
+        flags = np.asarray(active, bool)
+        current = np.asarray(g.activeCollisionPairs, bool)
+        for k in np.flatnonzero(flags != current):
+            (g.activateCollisionPair if flags[k] else g.deactivateCollisionPair)(int(k))
 
     def _fresh(self, k: int):
         """coal's ``DistanceResult`` of pair ``k`` at the current placements from a fresh query (no
