@@ -1,0 +1,247 @@
+"""The world check of a planned transfer (issue 15 §6, the clearance part): every named pair along the
+default transfer, the declared contacts in their windows, a planted obstacle and a moved chair.
+
+Independent answers: coal queried directly (``coal.distance`` on primitives built here, outside
+pinocchio's GeometryModel, the broad phase and the declared windows) on the robot's URDF shapes and
+the person's shapes at the reported sample; the trajectory's own segment table; the geometry of a
+box planted by hand in the base's path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import coal
+import numpy as np
+import pytest
+
+from transfer_planner.case import prepare_case
+from transfer_planner.errors import InputError
+from transfer_planner.planning import PlanSettings, problem_from_case, solve
+from transfer_planner.scenario import Scenario
+from transfer_planner.timing.limits import verification_limits
+from transfer_planner.timing.transfer import Chair, TransferSettings, build_transfer
+from transfer_planner.world import check as world_check
+from transfer_planner.world.body import PatientPlane, body_shapes
+from transfer_planner.world.check import WorldStatus, check_transfer_world, contact_windows
+from transfer_planner.world.clearance import trajectory_clearances
+from transfer_planner.world.collision import robot_collision_model, standard_pairs
+from transfer_planner.world.scene import build_scene
+from transfer_planner.world.shapes import Box, Capsule, Cylinder, Pose, Shape, Sphere
+
+RATE_HZ = 50.0
+"""A coarser control rate than the default 100 Hz keeps the fixture cheap; the check is the same."""
+
+COAL_TOL_M = 1e-6
+"""The check and the direct query are both coal at GJK 1e-9 m / EPA 1e-7 m; they differ only in the
+GJK start (the check warm-starts from the previous sample), so they agree well within 1 µm."""
+
+CLEARANCE_M = 0.03
+
+
+@pytest.fixture(scope="module")
+def default():
+    """The default scenario planned (one start) and its transfer at ``RATE_HZ``: ``(case, trajectory, check)``."""
+    sc = Scenario.from_mapping({})
+    case = prepare_case(sc)
+    problem = problem_from_case(case)
+    result = solve(problem, dataclasses.replace(PlanSettings.from_scenario(sc), n_starts=1))
+    assert result.success, result.message
+    o = result.optimum
+    human = verification_limits(problem, o.d_back_m, o.d_thigh_m, sc.limits.head_acceleration_m_s2)
+    tr = build_transfer(problem, o, human, Chair.from_scenario(sc), TransferSettings(rate_Hz=RATE_HZ))
+    assert tr.success, tr.message
+    traj = tr.trajectory
+    return case, traj, check_transfer_world(case, traj, case.robot, clearance_m=CLEARANCE_M)
+
+
+def _coal(shape: Shape):
+    g = shape.geometry
+    if isinstance(g, Box):
+        geom = coal.Box(*(2.0 * h for h in g.half_extents_m))
+    elif isinstance(g, Capsule):
+        geom = coal.Capsule(g.radius_m, 2.0 * g.half_length_m)
+    elif isinstance(g, Cylinder):
+        geom = coal.Cylinder(g.radius_m, 2.0 * g.half_length_m)
+    else:
+        assert isinstance(g, Sphere)
+        geom = coal.Sphere(g.radius_m)
+    return geom, coal.Transform3s(np.array(shape.pose.rotation), np.array(shape.pose.translation_m))
+
+
+def _direct_distance(case, traj, name: str, time_s: float, scenario=None, extra=()) -> float:
+    """coal's signed distance of the pair ``name`` at the sample of ``time_s``, built from scratch."""
+    scenario = scenario or case.scenario
+    i = int(round(time_s * traj.rate_Hz))
+    assert traj.t_s[i] == pytest.approx(time_s, abs=1e-9)
+    robot = case.robot
+    shapes = {s.name: s for s in robot_collision_model(robot).shapes(traj.q[i, : robot.n_dof])}
+    offset = Pose(translation_m=traj.plane_offset_m[i])
+    shapes |= {s.name: s.moved(offset) for s in body_shapes(case.human, traj.q[i, robot.n_dof:], PatientPlane.from_scenario(scenario))}
+    shapes |= {s.name: s for s in (*build_scene(scenario).shapes, *extra)}
+    a, b = name.split("<->")
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    req.gjk_tolerance, req.epa_tolerance = 1e-9, 1e-7
+    return float(coal.distance(*_coal(shapes[a]), *_coal(shapes[b]), req, coal.DistanceResult()))
+
+
+# ---------------------------------------------------------------------------------------------
+# the default transfer
+# ---------------------------------------------------------------------------------------------
+
+
+def test_default_transfer_names_the_penetrating_pairs_with_coal_depths(default):
+    case, traj, w = default
+    assert w.status is WorldStatus.TOO_CLOSE and not w.success
+    assert w.n_samples == traj.n and w.n_pairs == len(w.clearances.pairs)
+    v = w.violations
+    assert v and all(p.min_clearance_m < CLEARANCE_M for p in v)
+    assert [p.min_clearance_m for p in v] == sorted(p.min_clearance_m for p in v)
+    # the known ones (issue 15): the thigh-side (right, head_side +1) upper arm into the thigh while the
+    # patient is taken up, the torso into the trunk, the back-side upper arm into the trunk or the arms
+    arm = w.pair("robot.right_upper_arm_link<->person.thigh_right")
+    assert arm.penetration_m > 0.05 and arm.segment in ("insertion", "lift_off", "hold", "posture_adjustment")
+    torso = min((w.pair(f"robot.torso_link<->person.{p}") for p in ("pelvis", "abdomen", "chest")), key=lambda p: p.min_clearance_m)
+    assert torso.penetration_m > 0.01
+    left = min((w.pair(f"robot.left_upper_arm_link<->person.{p}") for p in ("chest", "abdomen", "upper_arm_right", "upper_arm_left")),
+               key=lambda p: p.min_clearance_m)
+    assert left.penetration_m > 0.01
+    for p in (*v[:8], arm, torso, left):
+        assert p.penetration_m == pytest.approx(max(0.0, -p.min_clearance_m), abs=1e-15)
+        assert _direct_distance(case, traj, p.name, p.time_s) == pytest.approx(p.min_clearance_m, abs=COAL_TOL_M), p.name
+        seg = next(s for s in traj.segments if s.name == p.segment)
+        assert seg.t_start_s - 1e-9 <= p.time_s <= seg.t_end_s + 1e-9 and p.phase == seg.phase
+
+
+def test_the_reported_minimum_is_the_minimum_over_every_sample(default):
+    # the broad phase only skips coal where the bounding boxes are far apart: on every 4th sample, the
+    # full computation (every pair at every sample) gives the same distances wherever they are exact
+    case, traj, w = default
+    robot = case.robot
+    rows = np.arange(0, traj.n, 4)
+    scene = build_scene(case)
+    motion = world_check.person_motion(case.human, case.scenario, traj)
+    person = [motion.shapes(int(i)) for i in rows]
+    pairs = standard_pairs(robot, person[0], scene.shapes)
+    q = traj.q[rows, : robot.n_dof]
+    full = trajectory_clearances(robot, traj.t_s[rows], q, person, scene.shapes, pairs)
+    fast = trajectory_clearances(robot, traj.t_s[rows], q, person, scene.shapes, pairs, broad_phase_m=0.13)
+    assert full.exact.all() and not fast.exact.all()
+    np.testing.assert_allclose(fast.distances_m[fast.exact], full.distances_m[fast.exact], atol=COAL_TOL_M, rtol=0)
+    far = ~fast.exact
+    # a lower bound (exact for parallel boxes: then above coal's by no more than its GJK tolerance)
+    assert np.all(fast.distances_m[far] >= 0.13) and np.all(fast.distances_m[far] <= full.distances_m[far] + COAL_TOL_M)
+    for h in full.checked:
+        if h.min_distance_m < 0.13:
+            assert fast.history(h.name).min_distance_m == pytest.approx(h.min_distance_m, abs=COAL_TOL_M)
+
+
+def test_declared_windows_come_from_the_trajectory(default):
+    case, traj, w = default
+    carried = traj.t_s[traj.carried]
+    seg = {s.name: s for s in traj.segments}
+    assert contact_windows(traj)["loaded"] == (carried[0], carried[-1])
+    assert w.windows_s["until_lift_off"] == (0.0, seg["lift_off"].t_end_s)
+    assert w.windows_s["from_placement"] == (seg["set_down"].t_end_s, traj.t_s[-1])
+    by_pair = {(c.first, c.second): c for c in w.contacts}
+    pad = by_pair[("robot.right_forearm_pad", "person.thigh_right")]
+    assert pad.when == "loaded" and (pad.from_s, pad.to_s) == w.windows_s["loaded"]
+    assert by_pair[("robot.base_link", "floor")].when == "always"
+    # every declared robot name is a collision shape of this robot (h5's scene names, h6's robot names)
+    names = set(robot_collision_model(case.robot).names)
+    assert {n for c in w.contacts for n in (c.first, c.second) if n.startswith("robot.")} <= names
+
+
+def test_declared_contacts_in_their_window_are_not_violations_outside_they_are(default):
+    case, traj, w = default
+    pad = "robot.right_forearm_pad<->person.thigh_right"
+    inside = next(c for c in w.contacts if f"{c.first}<->{c.second}" == pad)
+    assert inside.min_distance_m < CLEARANCE_M  # the pad touches the thigh while loaded ...
+    outside = w.pair(pad)  # ... and only its samples outside the window are checked
+    assert not inside.from_s <= outside.time_s <= inside.to_s
+    with pytest.raises(KeyError):  # the base on the floor is declared for the whole transfer
+        w.pair("robot.base_link<->floor")
+    # without the carried flags there is no loaded window: the same touching is now a violation, while loaded
+    unloaded = dataclasses.replace(traj, carried=np.zeros(traj.n, bool))
+    w2 = check_transfer_world(case, unloaded, case.robot, clearance_m=CLEARANCE_M)
+    p = w2.pair(pad)
+    assert p in w2.violations and inside.from_s <= p.time_s <= inside.to_s
+    assert p.min_clearance_m == pytest.approx(inside.min_distance_m, abs=COAL_TOL_M)
+    assert "loaded" not in w2.windows_s
+
+
+# ---------------------------------------------------------------------------------------------
+# planted obstacle, moved chair, the gate
+# ---------------------------------------------------------------------------------------------
+
+
+def test_planted_obstacle_in_the_base_path_is_caught_naming_pair_and_time(default, monkeypatch):
+    case, traj, w = default
+    robot = case.robot
+    travel = next(s for s in traj.segments if s.name == "base_travel")
+    mid = int(round(0.5 * (travel.t_start_s + travel.t_end_s) * traj.rate_Hz))
+    base_xy = traj.q[mid, robot.group_indices("base")[:2]]
+    box = Shape("obstacle.box", Box((0.05, 0.05, 0.1)), Pose(translation_m=[base_xy[0], base_xy[1], 0.1]))
+    hit = check_transfer_world(case, traj, robot, clearance_m=CLEARANCE_M, extra_shapes=(box,))
+    p = hit.pair("robot.base_link<->obstacle.box")
+    # the base box (0.8 x 0.6 x 0.32 m, on the floor) swallows the 0.1 x 0.1 x 0.2 m box around mid-travel:
+    # the shortest way out is down through the floor, the box's height (0.2 m < 0.05 + 0.3 m sideways)
+    assert p.segment == "base_travel" and p.penetration_m == pytest.approx(0.2, abs=1e-6)
+    inside = np.flatnonzero(hit.clearances.distances_m[:, hit.clearances.pairs.index(
+        next(x for x in hit.clearances.pairs if x.b == "obstacle.box" and x.a == "robot.base_link"))] < -0.2 + 1e-6)
+    assert p.time_s in traj.t_s[inside]  # a sample of the deepest stretch (the box fully inside)
+    assert traj.t_s[inside[0]] <= traj.t_s[mid] <= traj.t_s[inside[-1]]
+    assert _direct_distance(case, traj, p.name, p.time_s, extra=(box,)) == pytest.approx(p.min_clearance_m, abs=COAL_TOL_M)
+    # the gate names the worst pair and its time; a report until the transfer is planned around the world
+    alone = dataclasses.replace(hit, pairs=(p,))
+    gate = alone.gate()
+    assert gate.startswith("world/robot.base_link<->obstacle.box:") and f"t = {p.time_s:.2f} s (base_travel)" in gate
+    assert not alone.blocks
+    monkeypatch.setattr(world_check, "WORLD_CHECK_IS_GATE", True)
+    assert alone.blocks and hit.blocks
+    clear = dataclasses.replace(hit, pairs=tuple(x for x in hit.pairs if x.min_clearance_m >= CLEARANCE_M))
+    assert clear.gate() == "" and not clear.blocks
+
+
+def test_chair_moved_into_the_set_down_names_the_backrest(default):
+    case, traj, w = default
+    d = case.scenario.to_dict()
+    d["chair"]["hip_robot_m"] = [d["chair"]["hip_robot_m"][0], d["chair"]["hip_robot_m"][1] - 0.35]  # the chair 0.35 m further on
+    moved = Scenario.from_mapping(d)
+    w2 = check_transfer_world(moved, traj, case.robot, clearance_m=CLEARANCE_M)
+    hits = [p for p in w2.violations if p.second == "chair.backrest" and p.first.startswith("person.thigh")]
+    assert hits, "the backrest stands where the thighs are set down"
+    for p in hits:
+        assert p.segment == "set_down" and p.penetration_m > 0.05
+        assert w.pair(p.name).min_clearance_m > p.min_clearance_m + 0.05  # where the chair was, much less (or clear)
+        assert _direct_distance(case, traj, p.name, p.time_s, scenario=moved) == pytest.approx(p.min_clearance_m, abs=COAL_TOL_M)
+
+
+# ---------------------------------------------------------------------------------------------
+# report and input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_report_section_and_summary_lines(default):
+    case, traj, w = default
+    doc = json.loads(json.dumps(w.to_dict(), allow_nan=False))
+    assert doc["planned_around"] is False and "not yet planned around" in doc["planned_around_note"]
+    assert doc["n_pairs_checked"] == w.n_pairs and doc["n_pairs_below_clearance"] == len(w.violations)
+    first = doc["below_clearance"][0]
+    assert first["pair"] == w.violations[0].name and set(first) >= {"min_clearance_m", "penetration_m", "time_s", "segment"}
+    assert len(doc["declared_contacts"]) == len(w.contacts)
+    lines = w.summary_lines()
+    assert len(lines) == min(len(w.violations), 5) + 1
+    assert lines[-1].startswith(f"warning   world: {len(w.violations)} pairs closer than 0.03 m (worst {w.violations[0].name} ")
+    assert lines[-1].endswith("the transfer is not yet planned around the bed, chair and body (issue 15)")
+
+
+def test_bad_clearance_and_trajectory_are_one_line_errors(default):
+    case, traj, w = default
+    with pytest.raises(InputError, match="world_clearance_m"):
+        check_transfer_world(case, traj, case.robot, clearance_m=-0.01)
+    with pytest.raises(InputError, match="limits.world_clearance_m"):
+        Scenario.from_mapping({"limits": {"world_clearance_m": 0.5}})
+    assert Scenario.from_mapping({}).limits.world_clearance_m == 0.03
