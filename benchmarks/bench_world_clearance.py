@@ -5,7 +5,12 @@
 
 Prints (1) the time of ``world.clearance.trajectory_clearances`` over every sample against the
 baseline of one ``world.distance.clearances`` call per sample (a new GeometryModel each time), on
-the same samples; (2) the robot's self pairs, robot ↔ a bed and robot ↔ a stand-in person.
+the same samples; (2) the robot's self pairs, robot ↔ a bed and robot ↔ a stand-in person;
+(3) the world check of ``plan``/``verify`` (``world.check.check_transfer_world``: the scenario's
+bed, chair and floor, the person's volume, every standard pair): its total time, the person's shapes
+for every sample (``world.body.body_motion``, vectorized) against ``world.body.body_shapes`` per
+sample (the baseline), and the dense distances with the broad phase against every pair at every
+sample (the baseline), in the same run.
 
 The world here is a stand-in until the scenario describes it (issue 15 §1-2):
 
@@ -145,7 +150,46 @@ def main(argv=None) -> int:
     print("\ndeclared contacts:")
     for h in report.contacts:
         print(f"  {h.name:60s} min {100 * h.min_distance_m:7.1f} cm at t = {h.time_min_s:6.2f} s over {h.n_samples} samples")
+    bench_world_check(case, traj, robot)
     return 0
+
+
+def bench_world_check(case, traj, robot) -> None:
+    """(3) of the module docstring."""
+    from transfer_planner.world.body import body_shapes
+    from transfer_planner.world.check import BROAD_PHASE_MARGIN_M, check_transfer_world, person_motion
+    from transfer_planner.world.collision import standard_pairs
+    from transfer_planner.world.scene import build_scene
+
+    clearance = case.scenario.limits.world_clearance_m
+    t0 = time.perf_counter()
+    w = check_transfer_world(case, traj, robot, clearance_m=clearance)
+    check_s = time.perf_counter() - t0
+    print(f"\nworld check (check_transfer_world, {w.n_pairs} pairs, {w.n_samples} samples): {check_s:.2f} s")
+    t0 = time.perf_counter()
+    motion = person_motion(case.human, case.scenario, traj)
+    motion_s = time.perf_counter() - t0
+    scene = build_scene(case.scenario)
+    plane = scene.plane
+    qh = traj.q[:, robot.n_dof:]
+    t0 = time.perf_counter()
+    per_sample = [body_shapes(case.human, qh[i], plane) for i in range(traj.n)]
+    shapes_s = time.perf_counter() - t0
+    print(f"  person shapes, every sample: body_motion {1e3 * motion_s:.1f} ms; baseline body_shapes per sample "
+          f"{shapes_s:.2f} s -> ratio {shapes_s / motion_s:.0f}")
+    t, q = robot_samples(traj, robot)
+    pairs = standard_pairs(robot, per_sample[0], scene.shapes)
+    t0 = time.perf_counter()
+    trajectory_clearances(robot, t, q, motion, scene.shapes, pairs, broad_phase_m=clearance + BROAD_PHASE_MARGIN_M)
+    broad_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    trajectory_clearances(robot, t, q, motion, scene.shapes, pairs)
+    every_s = time.perf_counter() - t0
+    print(f"  dense distances: broad phase {broad_s:.2f} s; baseline every pair at every sample {every_s:.2f} s "
+          f"-> ratio {every_s / broad_s:.1f}")
+    print(f"  {w.message}")
+    for line in w.summary_lines(8):
+        print(f"  {line}")
 
 
 if __name__ == "__main__":
