@@ -245,3 +245,41 @@ def test_bad_clearance_and_trajectory_are_one_line_errors(default):
     with pytest.raises(InputError, match="limits.world_clearance_m"):
         Scenario.from_mapping({"limits": {"world_clearance_m": 0.5}})
     assert Scenario.from_mapping({}).limits.world_clearance_m == 0.03
+
+
+@pytest.mark.parametrize("name", ["nursing_robot", "nursing_robot_small"])
+def test_declared_pad_names_are_the_robots_collision_shapes(name):
+    from transfer_planner.robot import load_robot
+    from transfer_planner.world.scene import intended_contacts
+
+    robot = load_robot(name)
+    names = set(robot_collision_model(robot).names)
+    pads = {s: robot.pads[s].frame for s in ("left", "right")}
+    for head_side in (1, -1):
+        declared = intended_contacts(pads, head_side, {"chair.seat"}, {"bed.mattress"})
+        robot_names = {n for c in declared for n in (c.first, c.second) if n.startswith("robot.")}
+        assert robot_names == {f"robot.{pads['left']}", f"robot.{pads['right']}"} and robot_names <= names
+
+
+def test_verify_reports_the_world_without_changing_the_exit_code(default, tmp_path, capsys):
+    from transfer_planner.cli import main
+    from transfer_planner.timing.csvio import write_trajectory
+
+    case, traj, w = default
+    sc_path = tmp_path / "scenario.yaml"
+    sc_path.write_text(case.scenario.to_yaml())
+    write_trajectory(tmp_path / "trajectory.csv", traj, case.robot, case.scenario)
+    rc = main(["verify", str(tmp_path / "trajectory.csv"), "--scenario", str(sc_path), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == (0 if doc["success"] else 3)  # the limits decide, not the world (a report for now)
+    world = doc["world"]
+    assert world["planned_around"] is False and world["n_pairs_checked"] == w.n_pairs
+    # the same pairs as the planned trajectory's (the file keeps 12 digits: ties between the left and
+    # right sides may swap places, depths agree within 1 µm)
+    from_file = {p["pair"]: p["min_clearance_m"] for p in world["below_clearance"]}
+    assert set(from_file) == {p.name for p in w.violations}
+    assert all(from_file[p.name] == pytest.approx(p.min_clearance_m, abs=COAL_TOL_M) for p in w.violations)
+    rc2 = main(["verify", str(tmp_path / "trajectory.csv"), "--scenario", str(sc_path)])
+    out = capsys.readouterr().out
+    assert rc2 == rc and f"warning   world: {len(w.violations)} pairs closer than 0.03 m" in out
+    assert out.count("\nworld     ") == min(len(w.violations), 5)
