@@ -283,3 +283,22 @@ def test_verify_reports_the_world_without_changing_the_exit_code(default, tmp_pa
     out = capsys.readouterr().out
     assert rc2 == rc and f"warning   world: {len(w.violations)} pairs closer than 0.03 m" in out
     assert out.count("\nworld     ") == min(len(w.violations), 5)
+
+
+def test_a_robot_the_check_cannot_model_is_reported_not_checked(default, monkeypatch):
+    # e.g. a user URDF with mesh collision geometry: robot_collision_model refuses it in one line
+    from transfer_planner.cli.verify import world_report
+    from transfer_planner.world import collision
+
+    case, traj, w = default
+
+    def refuse(robot):
+        raise InputError("collision.geometry", "BVHModelOBBRSS", "only sphere, capsule, cylinder and box are supported")
+
+    monkeypatch.setattr(collision, "robot_collision_model", refuse)
+    report = world_report(case, traj, case.robot)
+    assert report.payload["status"] == "not_checked" and "BVHModelOBBRSS" in report.payload["reason"]
+    assert not report.blocks and report.lines == ("warning   world: not checked: " + report.payload["reason"],)
+    monkeypatch.setattr(world_check, "WORLD_CHECK_IS_GATE", True)
+    with pytest.raises(InputError, match="collision.geometry"):
+        world_report(case, traj, case.robot)

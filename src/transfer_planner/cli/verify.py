@@ -69,12 +69,22 @@ class WorldReport:
 
 
 def world_report(case, trajectory, robot) -> WorldReport:
-    """``world.check.check_transfer_world`` of ``trajectory`` with the scenario's ``limits.world_clearance_m``."""
+    """``world.check.check_transfer_world`` of ``trajectory`` with the scenario's ``limits.world_clearance_m``.
+
+    A robot the check cannot model (e.g. a URDF with mesh collision geometry) is reported as not
+    checked, with a warning line: while the check is a report it does not fail the command."""
     if trajectory is None or robot is None:
         return WorldReport({"status": "skipped", "reason": "no trajectory"}, ())
-    from transfer_planner.world.check import check_transfer_world
+    from transfer_planner.errors import InputError
+    from transfer_planner.world.check import WORLD_CHECK_IS_GATE, check_transfer_world
 
-    check = check_transfer_world(case, trajectory, robot, clearance_m=case.scenario.limits.world_clearance_m)
+    try:
+        check = check_transfer_world(case, trajectory, robot, clearance_m=case.scenario.limits.world_clearance_m)
+    except InputError as exc:
+        if WORLD_CHECK_IS_GATE:
+            raise
+        return WorldReport({"status": "not_checked", "reason": str(exc), "planned_around": False},
+                           (f"warning   world: not checked: {exc}",))
     return WorldReport(check.to_dict(), tuple(check.summary_lines()), check.blocks, check)
 
 

@@ -104,7 +104,8 @@ class PairResult:
 class ContactWindow:
     """A declared contact: the pair, when it may touch (``when``, ``from_s``..``to_s``, s) and why;
     ``min_distance_m`` / ``time_s``: its smallest signed distance inside the window (``inf``/``nan``
-    when the window holds no sample)."""
+    when the window holds no sample; exact below ``clearance + BROAD_PHASE_MARGIN_M``, above it a
+    distance at least that large)."""
 
     first: str
     second: str
@@ -135,7 +136,8 @@ class WorldCheck:
     n_samples, n_pairs : int
         Samples of the trajectory; named pairs checked (declared ones included).
     pairs : tuple of PairResult
-        Every pair outside its declared window, closest first.
+        Every pair outside its declared window, closest first (``min_clearance_m`` exact below
+        ``clearance_m + BROAD_PHASE_MARGIN_M``; above it, a clearance at least that large).
     contacts : tuple of ContactWindow
         The declared contacts with their windows, in ``Scene.intended`` order, the base's last.
     windows_s : dict
