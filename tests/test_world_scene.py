@@ -2,6 +2,7 @@
 contacts, and the lying person placed on the mattress."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,6 +98,14 @@ def test_declared_contacts(head_side):
         assert scene.intended_when(name, "bed.frame") == () and scene.intended_when(name, "chair.wheel_left") == ()
     assert scene.intended_when("person.foot_left", "floor") == ("from_placement",)
     assert scene.intended_when("robot.left_upper_arm_link", "person.chest") == ()
+
+
+def test_declared_pad_contacts_name_the_scenarios_own_robot():
+    """A scene built from a scenario (no case) names the pads of the robot the scenario gives."""
+    s = Scenario.from_yaml(Path(__file__).resolve().parents[1] / "scenarios" / "small_robot.yaml")
+    pads = {c.first for c in build_scene(s).intended if c.when == "loaded"}
+    case_pads = {f"robot.{p.frame}" for p in prepare_case(s).robot.pads.values()}
+    assert pads == case_pads and "robot.left_forearm_pad" not in pads
 
 
 def test_lying_start_floats_above_the_mattress_and_rests_when_lowered():

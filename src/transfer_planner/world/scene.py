@@ -133,6 +133,10 @@ def build_scene(scenario_or_case) -> Scene:
     beds, chairs = bed_shapes(scenario), chair_shapes(scenario)
     shapes = (floor_shape(),) + beds + chairs
     robot = getattr(case, "robot", None)
+    if robot is None and scenario.robot is not None and scenario.robot.urdf is not None:
+        from transfer_planner.case import prepare_robot  # another robot: its own pad link names
+
+        robot = prepare_robot(scenario.robot)
     pads = {s: robot.pads[s].frame for s in ("left", "right")} if robot is not None else dict(DEFAULT_PAD_LINKS)
     plane = PatientPlane.from_scenario(scenario)
     intended = intended_contacts(pads, plane.head_side, {s.name for s in chairs}, {s.name for s in beds})
