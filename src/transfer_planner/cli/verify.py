@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 
 EXIT_VIOLATED = 3
 
@@ -99,6 +98,7 @@ def describe_violations(report, limit: int = 10) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from transfer_planner.case import prepare_case
     from transfer_planner.errors import InputError
+    from transfer_planner.io import json_text
     from transfer_planner.planning import problem_from_case
     from transfer_planner.scenario import Scenario
     from transfer_planner.timing.csvio import parse_metadata, parse_trajectory, read_text
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         doc = report_dict(report) | {"scenario": {"source": str(args.scenario), "sha256": scenario.sha256(),
                                                   "file_scenario_sha256": meta.scenario_sha256, "same_scenario": same},
                                      "world": world.payload}
-        print(json.dumps(doc, indent=2, allow_nan=False))
+        print(json_text(doc))
     else:
         verdict = "every limit holds" if report.success else "VIOLATED"
         print(f"status    {verdict}: {report.message}")
