@@ -52,10 +52,7 @@ PLAN_FILES = ("plan.json", "resolved_scenario.yaml", "path.png", "snapshots.png"
 CHECKED: dict[str, Check] = {
     PLAN: Check(outputs=tuple(f"out/{f}" for f in PLAN_FILES)),
     "transfer-planner plan scenarios/forces_default.yaml --out out2/ --warm-start out/plan.json":
-        Check(needs=(PLAN,), outputs=("out2/plan.json", "out2/trajectory.csv"),
-              known_failure="the warm re-plan equals the cold plan to 1e-6 m in the contacts, yet its set-down "
-                            "(timing.transfer.support_motion) stops 0.115 m down instead of 0.293 m: placement/seat_gap "
-                            "0.224 > 0.065 m, exit 3"),
+        Check(needs=(PLAN,), outputs=("out2/plan.json", "out2/trajectory.csv")),
     "transfer-planner plan scenarios/bmi_normal_female.yaml --out robust/ --robust": Check(outputs=("robust/plan.json",)),
     "transfer-planner plan scenarios/forces_default.yaml --out fast/ --no-trajectory": Check(outputs=("fast/plan.json",)),
     "transfer-planner verify out/trajectory.csv --scenario scenarios/forces_default.yaml": Check(needs=(PLAN,)),

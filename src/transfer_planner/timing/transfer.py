@@ -723,47 +723,66 @@ def build_transfer(problem, optimum, human: HumanLimits, chair: Chair, settings:
 
     def support_motion(frame, qh_top, q_top, drop, name):
         """Support poses lowering the patient by ``drop`` and the path through them (bottom last),
-        with the IK knots refined until the pads follow the patient within ``pad_tolerance_m``."""
-        off = math.inf
+        with the IK knots refined until the pads follow the patient within ``pad_tolerance_m``.
+        A continuation stopped by a jump to another IK branch is tried again with finer steps (the
+        branch is followed where a 2 cm step skipped over its fold); the furthest one is kept."""
+        best = None
         for step in (0.02, 0.01, 0.005):
-            drops, q, qh, why, margin = support_path(human, robot, frame, qh_top, q_top, drop, step_m=step, accept=at_rest)
+            found, margin = support_motion_at(frame, qh_top, q_top, drop, name, step)
+            if isinstance(found, str):  # the pads leave the patient between the poses: finer poses
+                continue
+            if "another IK branch" not in found[3]:
+                geometry[f"{name}_pad_margin_m"] = margin
+                return found
+            if best is None or found[0][-1] > best[0][0][-1]:
+                best = found, margin
+        if best is None:
             geometry[f"{name}_pad_margin_m"] = margin
+            return np.zeros(1), q_top[None], qh_top[None], found, None
+        geometry[f"{name}_pad_margin_m"] = best[1]
+        return best[0]
+
+    def support_motion_at(frame, qh_top, q_top, drop, name, step):
+        """``support_motion`` with continuation steps of ``step`` (m), and the pad margin of its poses;
+        the reason as a string where the pads leave the patient between the poses by more than
+        ``pad_tolerance_m``."""
+        drops, q, qh, why, margin = support_path(human, robot, frame, qh_top, q_top, drop, step_m=step, accept=at_rest)
+        if drops.size < 2:
+            return (drops, q, qh, why, None), margin
+        path = geometric_path(q, qh)
+        while True:  # the static limits between the poses too: end the motion before the first place they fail
+            ss = np.linspace(0.0, 1.0, 161)
+            P = path(ss)
+            rep = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout, human)
+            if rep.success or drops.size < 3:
+                break
+            s_bad = min(rep.checks[n].time_s for n in rep.violated)
+            keep = max(int(np.searchsorted(path.ss, s_bad)) - 1, 1)
+            drops, q, qh = drops[:keep], q[:keep], qh[:keep]
+            why = f"at rest between support poses: {rep.message}"
             if drops.size < 2:
-                return drops, q, qh, why, None
+                return (drops, q, qh, why, None), margin
             path = geometric_path(q, qh)
-            while True:  # the static limits between the poses too: end the motion before the first place they fail
-                ss = np.linspace(0.0, 1.0, 161)
-                P = path(ss)
-                rep = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout, human)
-                if rep.success or drops.size < 3:
-                    break
-                s_bad = min(rep.checks[n].time_s for n in rep.violated)
-                keep = max(int(np.searchsorted(path.ss, s_bad)) - 1, 1)
-                drops, q, qh = drops[:keep], q[:keep], qh[:keep]
-                why = f"at rest between support poses: {rep.message}"
-                if drops.size < 2:
-                    return drops, q, qh, why, None
-                path = geometric_path(q, qh)
-            if not rep.success:
-                return drops[:1], q[:1], qh[:1], f"at rest between support poses: {rep.message}", None
-            off = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
-            if off <= settings.pad_tolerance_m:
-                # the IK poses are exact but not smooth (active limits switch, the base steps): a spline
-                # through every 2nd-4th of them is smoother (less jerk) while the pads stay within tolerance
-                for k in (4, 3, 2):
-                    idx = sorted(set(range(0, drops.size, k)) | {drops.size - 1})
-                    if len(idx) < 3 or len(idx) == drops.size:
-                        continue
-                    sub = geometric_path(q[idx], qh[idx])
-                    P = sub(ss)
-                    rest = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout,
-                                          human)
-                    off_k = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
-                    if rest.success and off_k <= settings.pad_tolerance_m:
-                        return drops[idx], q[idx], qh[idx], why, sub
-                return drops, q, qh, why, path
-        return drops, q, qh, f"{name}: the pads leave the patient by {off * 1e3:.1f} mm between support poses 5 mm apart " \
-                             f"(tolerance {settings.pad_tolerance_m * 1e3:g} mm)", None
+        if not rep.success:
+            return (drops[:1], q[:1], qh[:1], f"at rest between support poses: {rep.message}", None), margin
+        off = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
+        if off <= settings.pad_tolerance_m:
+            # the IK poses are exact but not smooth (active limits switch, the base steps): a spline
+            # through every 2nd-4th of them is smoother (less jerk) while the pads stay within tolerance
+            for k in (4, 3, 2):
+                idx = sorted(set(range(0, drops.size, k)) | {drops.size - 1})
+                if len(idx) < 3 or len(idx) == drops.size:
+                    continue
+                sub = geometric_path(q[idx], qh[idx])
+                P = sub(ss)
+                rest = verify_samples(SampledTrajectory(t=ss, position=P, velocity=0 * P, acceleration=0 * P), robot, layout,
+                                      human)
+                off_k = float(np.max(pad_offsets(human, robot, frame, P[::2, layout.robot], P[::2, layout.human])))
+                if rest.success and off_k <= settings.pad_tolerance_m:
+                    return (drops[idx], q[idx], qh[idx], why, sub), margin
+            return (drops, q, qh, why, path), margin
+        return (f"{name}: the pads leave the patient by {off * 1e3:.1f} mm between support poses {step * 1e3:g} mm apart "
+                f"(tolerance {settings.pad_tolerance_m * 1e3:g} mm)"), margin
 
     drops, q_lift, qh_lift, why, lift_path = support_motion(frame0, qh0, q0, rise, "lift_off")
     if why.startswith("lift_off:"):
