@@ -8,6 +8,8 @@ scaled units, tol = 1e-6 (IPOPT's constr_viol_tol): >= -1e-5 body weights for fo
 
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,11 +31,11 @@ def _write(path, data):
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    """One full plan run (baselines and figures) of the default patient with 6 knots, 1 start."""
+    """One full plan run (``--baselines``, figures) of the default patient with 6 knots, 1 start."""
     base = tmp_path_factory.mktemp("plan")
     scenario = _write(base / "small.yaml", SMALL)
     out = base / "out" / "nested"
-    rc = main(["plan", str(scenario), "--out", str(out)])
+    rc = main(["plan", str(scenario), "--out", str(out), "--baselines"])
     return rc, scenario, out, json.loads((out / "plan.json").read_text())
 
 
@@ -90,6 +92,7 @@ def test_feasible_plan_files(small_run):
     mid = {n: 0.5 * sum(getattr(scenario.carry_posture_deg, n)) for n in ("alpha", "theta_h", "theta_k", "theta_n")}
     assert tb["carry_posture_deg"] == pytest.approx(mid, abs=1e-9)
     assert tb["status"] in ("feasible", "infeasible") and (tb["status"] == "feasible") == (not tb["violated"])
+    assert doc["baselines_note"] is None  # asked for, computed
     fr = doc["baselines"]["friction_ratio"]
     assert fr["ratio"] == pytest.approx(0.103) and fr["reference_check"]["closure"] == "reference recruitment"
     # the plan's own re-check with the reference closure
@@ -109,6 +112,7 @@ def test_warm_start_from_plan_file(small_run, tmp_path):
     assert doc["solver"]["warm"] is True and doc["solver"]["warm_start_file"] == str(out0 / "plan.json")
     assert doc["solver"]["iterations"] < doc0["solver"]["iterations"]
     assert doc["baselines"] == {} and doc["figures"] == []
+    assert doc["baselines_note"] == "not computed: pass --baselines"  # the file says what it lacks, and why
     assert sorted(p.name for p in out.iterdir()) == ["plan.json", "resolved_scenario.yaml"]
     # again into the first run's folder without figures: its figures (of another plan) do not stay behind
     rc = main(["plan", str(changed), "--out", str(out0), "--warm-start", str(out0 / "plan.json"), "--no-baselines",
@@ -187,3 +191,20 @@ def test_bad_input_exit_2_before_work(case, tmp_path, monkeypatch, capsys, plan_
     assert len(err.splitlines()) == 1 and err.startswith("error:") and "Traceback" not in err, err
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no staging left behind
+
+
+def test_plan_imports_only_what_it_runs(tmp_path):
+    """``plan --no-trajectory --no-figures`` runs without importing what only other parts need: torch
+    (training), toppra, ruckig, pinocchio (the trajectory), matplotlib, plotly (figures, report),
+    mujoco (tests), pyarrow (batch, dataset); the parser registers the ``plan`` command only."""
+    heavy = ("torch", "toppra", "ruckig", "pinocchio", "matplotlib", "plotly", "mujoco", "pyarrow")
+    code = (
+        "import sys\n"
+        "from transfer_planner.cli import main\n"
+        f"rc = main(['plan', {str(SCENARIOS / 'forces_default.yaml')!r}, '--out', {str(tmp_path / 'out')!r}, '--knots', '4',\n"
+        "           '--starts', '1', '--no-trajectory', '--no-figures'])\n"
+        f"print(rc, [m for m in {heavy!r} if m in sys.modules])\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "0 []"

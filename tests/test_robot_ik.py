@@ -275,3 +275,47 @@ def test_normals_must_be_perpendicular_to_the_forearm():
     with pytest.raises(InputError, match="back_normal"):
         solve_support_ik(model, (0.3, 0.0), (-0.3, 0.0), PatientPlacement(hip_robot_m=(0.6, 0, 0.9), head_side=1),
                          back_normal=(0.0, -2.0))
+
+
+def test_continuation_steps_to_the_nearest_solution(robot):
+    """``continuation="solution"`` from the solution of a nearby target: a solution of the moved
+    target (every residual within the tolerances, checked with pinocchio) without SLSQP (nit 0), no
+    farther from the seed (in the criterion's metric) than SLSQP's minimum of the criterion, and SLSQP's answer (the same
+    status) where the projection cannot reach the target."""
+    model, pmodel, perm = robot
+    rng = np.random.default_rng(11)
+    loose = IKSettings(tol_m=1e-5, tol_rad=1e-5, n_starts=2, diagnose=False)
+    for _ in range(4):
+        q_true, d, _ = _horizontal_config(model, pmodel, perm, rng)
+        pads = _pin_pads(model, pmodel, perm, q_true)
+        yaw = q_true[model.group_indices("base")[2]]
+        R_base = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+        p_base = np.r_[q_true[model.group_indices("base")[:2]], 0.0]
+        step = np.array([0.0, 0.01, -0.01])  # 1.4 cm: a knot-to-knot move of the planner's guess
+        support = {s: R_base.T @ (pads[s][0] + np.array([0, 0, model.pads[s].radius_m]) - p_base) for s in ("left", "right")}
+        moved = {s: support[s] + step for s in support}
+        q_start = model.configuration("carry")
+        q_start[model.group_indices("base")] = q_true[model.group_indices("base")]
+        ref = solve_pad_ik(model, moved, q_start=q_start, seeds=[q_true], settings=loose)
+        cont = solve_pad_ik(model, moved, q_start=q_start, seeds=[q_true],
+                            settings=IKSettings(tol_m=1e-5, tol_rad=1e-5, n_starts=2, diagnose=False, continuation="solution"))
+        assert cont.status is ref.status is IKStatus.SOLVED, (cont.message, ref.message)
+        assert cont.nit == 0 and np.all(model.within_limits(cont.q))
+        check = _pin_pads(model, pmodel, perm, cont.q)
+        for s in ("left", "right"):
+            p, R = check[s]
+            off = p - (R_base @ moved[s] + p_base - np.array([0, 0, model.pads[s].radius_m]))
+            assert np.arccos(np.clip(R[:, 0] @ d, -1, 1)) < 1e-5 and abs(off[2]) < 1e-5 and abs(off @ np.cross([0, 0, 1], d)) < 1e-5
+        # the nearest solution in the criterion's metric (sum w (dq / range)^2; torso 4, arms 1) moves the
+        # joints from the seed no more than the criterion's minimum does (to first order it is that minimum)
+        w = np.where(np.isin(np.arange(model.n_dof), model.group_indices("torso")), 4.0, 1.0)
+        dist = lambda q: float(np.sum(w * ((q - q_true) / (model.upper - model.lower)) ** 2))  # noqa: E731
+        assert dist(cont.q) <= dist(ref.q) + 1e-12
+    far = {"left": (2.5, 0.3, 1.0), "right": (2.5, -0.3, 1.0)}  # out of reach: the projection fails, SLSQP decides
+    off = solve_pad_ik(model, far, settings=loose)
+    cont = solve_pad_ik(model, far, settings=IKSettings(tol_m=1e-5, tol_rad=1e-5, n_starts=2, diagnose=False,
+                                                        continuation="solution"))
+    assert cont.status is off.status is IKStatus.NOT_CONVERGED
+    np.testing.assert_allclose(cont.q, off.q, atol=1e-9)
+    with pytest.raises(InputError, match="IKSettings.continuation"):
+        IKSettings(continuation="yes")

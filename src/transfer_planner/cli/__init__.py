@@ -55,20 +55,36 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: tuple[str, ...] = COMMAND_MODULES) -> argparse.ArgumentParser:
+    """The ``transfer-planner`` parser with the sub-commands ``commands`` (default all of them)."""
     parser = ArgumentParser(
         prog="transfer-planner",
         description="Plan cradle-hold patient transfers for a dual-arm nursing-care robot.",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    for name in commands:
         importlib.import_module(f"transfer_planner.cli.{name}").register(subparsers)
     return parser
 
 
+def _command_of(argv: list[str]) -> tuple[str, ...]:
+    """The one sub-command module that ``argv`` runs, or all of them (``--help``, a usage error).
+
+    Importing a sub-command module imports what it needs (``forces`` the mechanics, ``dataset``
+    pyarrow), so ``plan`` registers only itself; anything that is not plainly a known command after
+    the global options gets the full parser and its full help or error."""
+    by_command = {name.replace("_", "-"): name for name in COMMAND_MODULES}
+    for arg in argv:
+        if arg in ("-v", "-vv", "-vvv", "--verbose"):
+            continue
+        return (by_command[arg],) if arg in by_command else COMMAND_MODULES
+    return COMMAND_MODULES
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_of(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, one line already printed)

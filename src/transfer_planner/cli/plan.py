@@ -4,8 +4,9 @@ Everything is checked before the solve: the scenario (strict schema, person-depe
 planner's problem: patient mode, closure, carry ranges against the surrogate's domain), ``--out``
 (by creating and removing a file there), ``--warm-start`` (a readable plan.json of this
 problem's shape: knots, robot, robust rows), the flag values. Then the plan is solved, re-checked
-with the reference closure (the passive hip for a passive patient), compared with its baselines,
-and ``DIR`` gets, only when everything has been computed (staged folder, one rename):
+with the reference closure (the passive hip for a passive patient), with ``--baselines`` compared
+with its baselines (two more solves, so only when asked), and ``DIR`` gets, only when everything
+has been computed (staged folder, one rename):
 
 * ``plan.json``: the plan and every number behind it (``planning.report``);
 * ``resolved_scenario.yaml``: the scenario with every default filled in;
@@ -56,7 +57,10 @@ def register(subparsers) -> None:
     p.add_argument("--knots", type=_int_arg, metavar="N", help="posture knots from the lifted start to the carry posture, 3-200 "
                                                               "(default plan.n_knots)")
     p.add_argument("--starts", type=_int_arg, metavar="N", help="deterministic IPOPT cold starts, 1-64 (default solver.n_starts)")
-    p.add_argument("--no-baselines", action="store_true", help="skip the textbook and friction-ratio baselines (faster re-planning)")
+    baselines = p.add_mutually_exclusive_group()
+    baselines.add_argument("--baselines", action="store_true", help="also solve the textbook and friction-ratio baselines "
+                                                                     "(plan.json's baselines; about 1-2 s more)")
+    baselines.add_argument("--no-baselines", action="store_true", help="no baselines (the default; kept for older command lines)")
     p.add_argument("--no-figures", action="store_true", help="no PNG figures and no report.html (plan.json, resolved_scenario.yaml and trajectory.csv only)")
     p.add_argument("--no-trajectory", action="store_true", help="skip the time-parameterized transfer (trajectory.csv and its "
                                                                 "figures): faster re-planning")
@@ -189,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, n_starts=args.starts)
     if warm is not None:  # the shape check needs the rows: build once here (cheap next to the solve)
         _check_warm_shape(args.warm_start, warm, build_nlp(problem, smoothness_weight=settings.smoothness_weight))
-    run_ = run_plan(problem, settings, warm_start=warm, baselines=not args.no_baselines,
+    run_ = run_plan(problem, settings, warm_start=warm, baselines=args.baselines,
                     heatmap_cells=0 if args.no_figures else 41)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
@@ -201,7 +205,8 @@ def run(args: argparse.Namespace) -> int:
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
-                           figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start)
+                           figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start,
+                           baselines_skipped=None if args.baselines else "not computed: pass --baselines")
     payload["trajectory"] = transfer.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:

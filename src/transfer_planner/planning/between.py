@@ -103,7 +103,7 @@ class BetweenKnotCheck:
 def timing_path(optimum):
     """The spline the timing stage retimes: ``timing.retime.plan_path`` (robot plans) or, for a
     human-only plan, ``geometric_path`` of the patient's ``q`` with an empty robot block."""
-    from transfer_planner.timing.retime import geometric_path, plan_path  # timing imports planning: here
+    from transfer_planner.timing.path import geometric_path, plan_path  # timing imports planning: here
 
     if optimum.q_robot is not None:
         return plan_path(optimum)

@@ -9,8 +9,8 @@ utilization (``robot.loads.joint_loads``: gravity + the contact wrenches).
 ``plan_payload(...)`` assembles ``plan.json``: versions, scenario hash, status (``feasible`` only
 when the solve converged with every constraint within tolerance; otherwise ``infeasible`` with the
 violated groups — the least-violating plan, never safe), contacts, knots, the table above, every
-constraint group's value and margin, the binding groups, the reference re-check, the baselines,
-the grid check of the heatmap and the solver statistics, plus the warm-start data.
+constraint group's value and margin, the binding groups, the reference re-check, the baselines
+(``baselines_note`` says why when they were not computed), the grid check of the heatmap and the solver statistics, plus the warm-start data.
 """
 
 from __future__ import annotations
@@ -108,8 +108,11 @@ def _robot_utilization(nlp: PlanNLP, result: PlanResult, q, loads) -> dict[str, 
 
 
 def plan_payload(*, scenario, scenario_source: str, nlp: PlanNLP, result: PlanResult, settings, table: dict, feasible: bool, violated: dict,
-                 baselines: dict, reference, heatmap, figures: list[str], timings: dict, warm_start_file: str | None) -> dict:
-    """The ``plan.json`` document (JSON-ready; see the module docstring)."""
+                 baselines: dict, reference, heatmap, figures: list[str], timings: dict, warm_start_file: str | None,
+                 baselines_skipped: str | None = None) -> dict:
+    """The ``plan.json`` document (JSON-ready; see the module docstring).
+
+    ``baselines_skipped``: why no baselines were computed (``baselines_note``; ``None`` when they were)."""
     from transfer_planner import __version__
 
     problem, o = nlp.problem, result.optimum
@@ -147,6 +150,7 @@ def plan_payload(*, scenario, scenario_source: str, nlp: PlanNLP, result: PlanRe
         "constraints": {k: v.to_dict() for k, v in result.constraints.items()},
         "reference_check": reference.to_dict() if reference is not None else None,
         "baselines": {k: b.to_dict() for k, b in baselines.items()},
+        "baselines_note": baselines_skipped,
         "heatmap": heatmap,
         "robust": None if not problem.variants else {
             "variants": [v.name for v in problem.variants],

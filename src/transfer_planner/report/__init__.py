@@ -7,9 +7,25 @@
   curves together, one slider) and the page around it; ``write_report`` writes it atomically.
 """
 
-from transfer_planner.report.curves import LoadCurves, PeakPressure, load_curves
-from transfer_planner.report.html import build_figure, report_html, write_report
-from transfer_planner.report.scene import Scene, build_scene, frame_indices, pad_silhouette, to_patient_plane
+from transfer_planner._lazy import lazy_exports
+
+_EXPORTS = {
+    "LoadCurves": "curves",
+    "PeakPressure": "curves",
+    "load_curves": "curves",
+    "build_figure": "html",
+    "report_html": "html",
+    "write_report": "html",
+    "Scene": "scene",
+    "build_scene": "scene",
+    "frame_indices": "scene",
+    "pad_silhouette": "scene",
+    "to_patient_plane": "scene",
+}
+"""Public name -> the submodule that defines it (imported on first use: ``_lazy.lazy_exports``)."""
+
 
 __all__ = ["LoadCurves", "PeakPressure", "Scene", "build_figure", "build_scene", "frame_indices", "load_curves",
            "pad_silhouette", "report_html", "to_patient_plane", "write_report"]
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

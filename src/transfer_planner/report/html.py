@@ -80,7 +80,9 @@ def _phase_spans(trajectory) -> list[tuple[str, float, float]]:
 
 
 def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = ""):
-    """The plotly figure: animated scene (left), load curves with linked time markers (right), slider."""
+    """The plotly figure as a dict (``plotly.io`` renders it): animated scene (left), load curves with
+    linked time markers (right), slider; the layout and traces go through plotly's validation, the
+    frames (one per animation step) are built as the plain dicts it would give."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
@@ -151,11 +153,12 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
     for k in range(scene.n_frames):
         tk = float(scene.t_s[k])
         name = f"f{k}"
-        frames.append(go.Frame(name=name, traces=animated,
-                               data=_frame_traces(scene, k, _caption(trajectory, tk, bool(scene.carried[k])), tk, (p_top, u_top))))
+        data = _frame_traces(scene, k, _caption(trajectory, tk, bool(scene.carried[k])), tk, (p_top, u_top))
+        # plain dicts in the form plotly's validation gives them (type named): go.Frame would check
+        # every one of the hundreds of frames again (2.4 s of 3.2 s here), for traces built right above
+        frames.append(dict(data=[dict(d, type="scatter") for d in data], name=name, traces=animated))
         steps.append(dict(method="animate", label=f"{tk:.1f}",
                           args=[[name], dict(mode="immediate", frame=dict(duration=0, redraw=False), transition=dict(duration=0))]))
-    fig.frames = frames
     opening = _frame_traces(scene, 0, _caption(trajectory, float(scene.t_s[0]), bool(scene.carried[0])), float(scene.t_s[0]),
                             (p_top, u_top))
     for i, d in zip(animated, opening, strict=True):  # the figure opens at frame 0
@@ -184,7 +187,12 @@ def build_figure(trajectory, scene: Scene, curves: LoadCurves, *, title: str = "
     fig.update_xaxes(range=[float(t[0]), float(t[-1])], title_text="time, s", showgrid=True, gridcolor="#eee", matches="x2", row=2, col=2)
     fig.update_yaxes(range=[0.0, p_top], title_text="kPa", showgrid=True, gridcolor="#eee", row=1, col=2)
     fig.update_yaxes(range=[0.0, u_top], title_text="|f| / (mu N)", showgrid=True, gridcolor="#eee", row=2, col=2)
-    return fig
+    from _plotly_utils.utils import convert_to_base64  # what Figure.to_dict does to its arrays
+
+    out = fig.to_dict()
+    convert_to_base64(frames)
+    out["frames"] = frames
+    return out
 
 
 
@@ -294,7 +302,9 @@ def report_html(trajectory, *, problem, robot, human_limits, verification, chair
                         frame_rate_Hz=frame_rate_Hz, max_frames=max_frames)
     curves = load_curves(trajectory, human_limits)
     fig = build_figure(trajectory, scene, curves)  # the page's <h1> carries the title
-    plot = fig.to_html(full_html=False, include_plotlyjs=True, div_id=DIV_ID, auto_play=False,
+    import plotly.io as pio
+
+    plot = pio.to_html(fig, validate=False, full_html=False, include_plotlyjs=True, div_id=DIV_ID, auto_play=False,
                        config=dict(responsive=True, displaylogo=False))
     note = (f"{scene.n_frames} frames of {int(np.asarray(trajectory.t_s).size)} samples "
             f"({float(trajectory.rate_Hz):g} Hz); loads of the moving patient (exact inertia, quasi-static closure) "

@@ -13,23 +13,47 @@
   protocol, ``TimeScaled``, ``SampledTrajectory``) are shared by the three.
 """
 
-from transfer_planner.timing.base_travel import COMFORT_JERK_M_S3, BaseTravelLimits, BaseTravelStatus, base_travel_limits
-from transfer_planner.timing.dynamics import PadWrench, inverse_dynamics, pad_wrenches_from_loads, torque_coefficients
-from transfer_planner.timing.limits import ContactLoads, HumanLimits, PathLayout, verification_limits
-from transfer_planner.timing.retime import (
-    ConstAccelTrajectory,
-    GeometricPath,
-    RetimeResult,
-    RetimeSettings,
-    RetimeStatus,
-    geometric_path,
-    human_load_coefficients,
-    plan_path,
-    retime,
-)
-from transfer_planner.timing.segments import JerkLimits, clip_to_limits, SegmentPlanner, SegmentResult, SegmentStatus
-from transfer_planner.timing.trajectory import SampledTrajectory, TimeParameterized, TimeScaled, sample
-from transfer_planner.timing.verify import LimitCheck, VerificationReport, VerifyStatus, verify_samples, verify_trajectory
+from transfer_planner._lazy import lazy_exports
+
+_EXPORTS = {
+    "BaseTravelLimits": "base_travel",
+    "BaseTravelStatus": "base_travel",
+    "COMFORT_JERK_M_S3": "base_travel",
+    "base_travel_limits": "base_travel",
+    "PadWrench": "dynamics",
+    "inverse_dynamics": "dynamics",
+    "pad_wrenches_from_loads": "dynamics",
+    "torque_coefficients": "dynamics",
+    "ContactLoads": "limits",
+    "HumanLimits": "limits",
+    "PathLayout": "limits",
+    "verification_limits": "limits",
+    "ConstAccelTrajectory": "retime",
+    "GeometricPath": "path",
+    "RetimeResult": "retime",
+    "RetimeSettings": "retime",
+    "RetimeStatus": "retime",
+    "geometric_path": "path",
+    "human_load_coefficients": "retime",
+    "plan_path": "path",
+    "retime": "retime",
+    "JerkLimits": "segments",
+    "SegmentPlanner": "segments",
+    "SegmentResult": "segments",
+    "SegmentStatus": "segments",
+    "clip_to_limits": "segments",
+    "SampledTrajectory": "trajectory",
+    "TimeParameterized": "trajectory",
+    "TimeScaled": "trajectory",
+    "sample": "trajectory",
+    "LimitCheck": "verify",
+    "VerificationReport": "verify",
+    "VerifyStatus": "verify",
+    "verify_samples": "verify",
+    "verify_trajectory": "verify",
+}
+"""Public name -> the submodule that defines it (imported on first use: ``_lazy.lazy_exports``)."""
+
 
 __all__ = [
     "COMFORT_JERK_M_S3", "BaseTravelLimits", "BaseTravelStatus", "base_travel_limits", "verification_limits",
@@ -39,3 +63,5 @@ __all__ = [
     "SegmentStatus", "TimeParameterized", "TimeScaled", "VerificationReport", "VerifyStatus", "clip_to_limits", "geometric_path",
     "human_load_coefficients", "plan_path", "retime", "sample", "verify_samples", "verify_trajectory",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, keep_functions=True)

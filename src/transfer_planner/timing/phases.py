@@ -268,7 +268,9 @@ def path_distance(path, q_robot, n: int = 4001) -> float:
     rb = path.layout.robot
     P = path(np.linspace(0.0, 1.0, n), 0)[:, rb]
     X = np.atleast_2d(q_robot)
-    k = np.array([int(np.argmin(np.max(np.abs(P - x), axis=1))) for x in X])
+    from scipy.spatial import cKDTree
+
+    k = np.asarray(cKDTree(P).query(X, p=np.inf)[1], dtype=int)  # nearest path point in the max-norm
     best = np.full(X.shape[0], np.inf)
     for a, b in ((np.maximum(k - 1, 0), k), (k, np.minimum(k + 1, n - 1))):
         seg = P[b] - P[a]
