@@ -12,18 +12,13 @@ posture starts (``StartVariant``); the rest follows:
 * hip: ``x = 0``; ``z`` from the lowest height at which both forearms clear the bed at knot 0,
   rising by ``RISE_M`` to the carry posture;
 * robot: the support IK (``robot.ik.solve_pad_ik``, pad axis at contact + R n) at each knot from
-  the base guess by continuation: knot 0 from the comfortable configuration (or the previous
-  start's joints), each further knot from the previous knot's joints, Gauss-Newton steps onto the
-  support equations (``IKSettings.continuation = "solution"``: the nearest solution, a few
-  kinematics evaluations instead of an SLSQP minimization per knot; IPOPT optimizes the joints
-  anyway); where that fails, SLSQP; knots it cannot reach keep its closest configuration — a guess
-  need not be feasible;
+  the base guess, each knot seeded with the previous knot's joints (continuation); knots it cannot
+  reach keep its closest configuration — a guess need not be feasible;
 * epigraph: ``t = max_k N_b / (m g) + 0.05`` (a feasible start of the epigraph, libraries.md §3.5).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,10 +200,8 @@ def initial_guess(nlp: PlanNLP, variant: StartVariant = StartVariant(), *, ik_se
     return np.clip(x0, lbx, ubx)
 
 
-def _robot_guess(nlp: PlanNLP, Z: np.ndarray, base: np.ndarray, ik_seeds, continuation: bool = True) -> np.ndarray:
-    """Active joints (n_active, K) from the support IK at every knot (``continuation``: the support
-    solution nearest to the seed, ``IKSettings.continuation = "solution"``; else SLSQP's minimum of
-    the redundancy criterion)."""
+def _robot_guess(nlp: PlanNLP, Z: np.ndarray, base: np.ndarray, ik_seeds) -> np.ndarray:
+    """Active joints (n_active, K) from the support IK at every knot."""
     from transfer_planner.robot.ik import IKSettings, solve_pad_ik
 
     problem, lay = nlp.problem, nlp.layout
@@ -237,8 +230,7 @@ def _robot_guess(nlp: PlanNLP, Z: np.ndarray, base: np.ndarray, ik_seeds, contin
             n_local[0] = 0.0  # the IK aligns the forearm with the base x axis (exact for yaw 0)
             normals[side] = n_local / np.linalg.norm(n_local)
         seeds = [x for x in (prev, None if ik_seeds is None else ik_seeds[k]) if x is not None]
-        res = solve_pad_ik(robot, supports, normals_robot=normals, q_start=q_start, seeds=seeds,
-                           settings=dataclasses.replace(settings, continuation="solution" if continuation else "off"))
+        res = solve_pad_ik(robot, supports, normals_robot=normals, q_start=q_start, settings=settings, seeds=seeds)
         prev = res.q
         out[:, k] = res.q[list(lay.active_joints)]
     return out

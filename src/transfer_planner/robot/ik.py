@@ -173,14 +173,6 @@ class IKSettings:
         local minimum and name the distance (default). ``False`` (a planner's initial guess, where
         the closest configuration found is good enough): stop after the starts and report
         NOT_CONVERGED without a distance.
-    continuation : str
-        ``"off"`` (default) or ``"solution"``: first take Gauss-Newton steps from the
-        first start (the caller's first seed, else ``q_start``) onto the support equations,
-        minimum-norm in the criterion's metric (``_Problem.project``): the solution nearest to a
-        start that is already nearly one, e.g. the previous pose of a continuation, in a few
-        kinematics evaluations. ``"solution"`` keeps it when it converges with every constraint
-        within tolerance (a solution, not the criterion's minimum: the planner's initial guess,
-        knot to knot); where it fails, SLSQP runs from the starts as with ``"off"``.
     """
 
     weight_torso: float = 4.0
@@ -193,7 +185,6 @@ class IKSettings:
     n_starts: int = 8
     comfort: str | None = None
     diagnose: bool = True
-    continuation: str = "off"
 
     def __post_init__(self):
         for name in ("weight_torso", "weight_arm", "weight_limits", "pad_margin_m"):
@@ -201,8 +192,6 @@ class IKSettings:
                 raise InputError(f"IKSettings.{name}", getattr(self, name), "must be finite and >= 0")
         if not (self.tol_m > 0 and self.tol_rad > 0):
             raise InputError("IKSettings.tol", (self.tol_m, self.tol_rad), "tolerances must be > 0")
-        if self.continuation not in ("off", "solution"):
-            raise InputError("IKSettings.continuation", self.continuation, "allowed values are off, solution")
         if not (1 <= self.n_starts <= 8 and self.max_iter >= 1):
             raise InputError("IKSettings.n_starts", self.n_starts, "n_starts in [1, 8], max_iter >= 1")
 
@@ -483,51 +472,6 @@ class _Problem:
         tol_m, tol_rad = self.settings.tol_m, self.settings.tol_rad
         return all(v <= (tol_rad if k.endswith("forearm_axis") else tol_m) for k, v in res.items())
 
-    def project(self, x0, max_iter=20):
-        """Gauss-Newton steps from ``x0`` onto the support equations, minimum-norm in the redundancy
-        criterion's metric (``sum w (dx / range)^2``): the solution nearest to ``x0``. A step that
-        would take a joint to within 1e-3 of its range from a limit stops there and the joint is
-        held (the others take the remaining steps); a contact that ends up beyond its pad's end is
-        pinned at 0.9 of the allowed interval (one more equation along the forearm per such arm)
-        and the steps are repeated. Returns ``(x, converged)``: ``converged`` when it reached
-        round-off with the pad inequalities holding; otherwise ``x`` is the last iterate."""
-        pinned: dict[int, float] = {}  # arm index -> target of (p - c) . d, m
-        room = 1e-3 * self.range
-        lo, hi = self.lo + room, self.hi - room
-        x = np.clip(np.asarray(x0, dtype=float), lo, hi)
-        free = np.ones(x.size, dtype=bool)
-        scale = self.range / np.sqrt(np.maximum(self.w, 1e-12))  # the criterion's metric
-        for _ in range(3):
-            for _ in range(max_iter):
-                r, J = self.eq(x), self.deq(x)
-                if pinned:
-                    kin = self._eval(x)
-                    extra = [(kin[self.frames[i]][0] - self.c[SIDES[i]]) @ self.d - t for i, t in pinned.items()]
-                    rows = [self.d @ kin[self.frames[i]][2][:3, self.active] for i in pinned]
-                    r, J = np.concatenate([r, extra]), np.vstack([J, rows])
-                if np.max(np.abs(r)) < 1e-13:
-                    break
-                if np.count_nonzero(free) < r.size:
-                    return x, False
-                dx = np.zeros(x.size)
-                dx[free] = scale[free] * np.linalg.lstsq(J[:, free] * scale[free], -r, rcond=None)[0]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    room_k = np.where(dx > 0, (hi - x) / dx, np.where(dx < 0, (lo - x) / dx, np.inf))
-                alpha = min(1.0, float(np.min(room_k)))
-                x = np.clip(x + alpha * dx, lo, hi)
-                if alpha < 1.0:
-                    free &= room_k > alpha * (1 + 1e-12)  # the joints that reached their limit are held
-            else:
-                return x, False
-            g = self.ineq(x)
-            if np.all(g >= 0.0):
-                return x, True
-            kin = self._eval(x)
-            for i, s in enumerate(SIDES):
-                if min(g[3 * i], g[3 * i + 1]) < 0.0:
-                    pinned[i] = math.copysign(0.9 * self.half[s], (kin[self.frames[i]][0] - self.c[s]) @ self.d)
-        return x, False
-
     def polish(self, x, n_steps=6):
         """Gauss-Newton (minimum-norm) steps on the equality residuals, kept inside the bounds."""
         for _ in range(n_steps):
@@ -574,7 +518,7 @@ class _Problem:
                                                   np.cross(a, self.d) @ Jw, self.e1 @ Jv, self.e2 @ Jv, hinge)]
             return np.array(rows)
 
-        from scipy import optimize  # here: only a failed solve is diagnosed
+        from scipy import optimize  # here: importing the robot package needs no scipy
 
         sol = optimize.least_squares(fun, np.clip(x0, self.lo, self.hi), jac=jac, bounds=(self.lo, self.hi),
                                      method="trf", x_scale="jac", max_nfev=200)
@@ -720,13 +664,8 @@ def solve_pad_ik(model: RobotModel, supports_robot_m: Mapping, *, labels: Mappin
     nit, best, x_closest, grid_tried = 0, None, None, False
     seeds = [model.check_q(q, "seeds") for q in seeds]
     starts = _starts(prob, q_start[prob.active], seeds)
-    if settings.continuation != "off":
-        x, converged = prob.project(starts[0])
-        res, dist = prob.report(x)
-        if converged and prob.ok(res):
-            best, starts = (x, res, dist), []
-    if starts:
-        from scipy import optimize  # here: a continuation solved above needs no scipy
+    from scipy import optimize  # here: importing the robot package needs no scipy
+
     while starts:
         x0 = starts.pop(0)
         sol = optimize.minimize(prob.f, x0, jac=prob.df, bounds=list(zip(prob.lo, prob.hi)), constraints=cons,
