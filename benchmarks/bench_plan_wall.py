@@ -28,7 +28,9 @@ process, by wrapping the functions that do each part (present in both trees):
 * ``baselines``: ``textbook_baseline`` + ``friction_ratio_baseline`` (their own guesses and IPOPT
   runs included);
 * ``trajectory``: ``timing.transfer.build_transfer``; ``verification``: ``verify_transfer``;
-* ``figures``: the five PNG figures; ``report``: ``report.html``;
+* ``figures``: the five PNG figures (in this tree four are drawn by forked processes while the
+  parent builds the trajectory and writes ``report.html``: what is counted is the parent's own
+  drawing plus its wait for theirs); ``report``: ``report.html``;
 * ``writing``: plan.json, resolved_scenario.yaml, trajectory.csv (serialization and atomic write);
 * ``other``: the rest of the driver's time (argument parsing, summary, staging folder).
 
@@ -72,6 +74,7 @@ _WRAP = {
     ("transfer_planner.planning.plots", "heatmap_figure"): "figures",
     ("transfer_planner.timing.plots", "joints_figure"): "figures",
     ("transfer_planner.timing.plots", "contacts_figure"): "figures",
+    ("transfer_planner.forked", "BackgroundFiles.result"): "figures",  # waiting for the figures drawn in parallel
     ("transfer_planner.report", "write_report"): "report",
     ("transfer_planner.io", "write_json_atomic"): "writing",
     ("transfer_planner.io", "write_text_atomic"): "writing",
@@ -128,10 +131,12 @@ def drive(src: str, argv: list[str], out_json: str) -> None:
                     return importlib.import_module("transfer_planner.report.html").write_report(*a, **k)
                 setattr(module, attr, timed(late, part))
                 continue
-            fn = getattr(module, attr, None)
+            owner, _, name = attr.rpartition(".")
+            owner = getattr(module, owner) if owner else module  # "Class.method": the method on its class
+            fn = getattr(owner, name, None)
             if fn is None:
                 continue
-            setattr(module, attr, entry(fn, part) if part.startswith("_") else timed(fn, part))
+            setattr(owner, name, entry(fn, part) if part.startswith("_") else timed(fn, part))
 
     original = bootstrap._find_and_load
 

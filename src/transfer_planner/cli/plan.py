@@ -197,11 +197,13 @@ def run(args: argparse.Namespace) -> int:
                     heatmap_cells=0 if args.no_figures else 41)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
+    drawing = _plan_figures_in_background(run_, problem) if figures else None  # while the trajectory is built
     transfer = _build_trajectory(args, scenario, problem, run_)
     if transfer.written:
         files.append(TRAJECTORY_FILE)
     if transfer.trajectory is not None and not args.no_figures:
         figures += [*TRAJECTORY_FIGURES, REPORT_FILE]
+        drawing_trajectory = _trajectory_figures_in_background(transfer, problem)  # while report.html is written
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
@@ -210,15 +212,10 @@ def run(args: argparse.Namespace) -> int:
     payload["trajectory"] = transfer.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:
-            from transfer_planner.timing import plots as tplots
             from transfer_planner.timing.csvio import write_trajectory
 
             if transfer.written:
                 write_trajectory(stage / TRAJECTORY_FILE, transfer.trajectory, problem.placement.robot)
-            if not args.no_figures:
-                rejected = not transfer.written
-                tplots.joints_figure(stage / "trajectory_joints.png", transfer.trajectory, problem.placement.robot, rejected=rejected)
-                tplots.contacts_figure(stage / "trajectory_contacts.png", transfer.trajectory, transfer.human, rejected=rejected)
         if REPORT_FILE in figures:
             from transfer_planner.report import write_report
 
@@ -226,12 +223,13 @@ def run(args: argparse.Namespace) -> int:
                          human_limits=transfer.human, verification=transfer.report, chair=scenario.chair,
                          summary=_report_summary(args, run_, transfer))
         if figures:
+            from transfer_planner.io import write_bytes_atomic
             from transfer_planner.planning import plots
 
             plots.path_figure(stage / "path.png", run_.table, feasible=run_.feasible)
-            plots.snapshot_figure(stage / "snapshots.png", run_.nlp, run_.result, run_.table, feasible=run_.feasible)
-            plots.heatmap_figure(stage / "contact_heatmap.png", run_.heatmap, run_.result.optimum,
-                                 limit_kPa=problem.pressure_limit_Pa["back"] / 1e3, feasible=run_.feasible)
+            drawn = drawing.result() | (drawing_trajectory.result() if REPORT_FILE in figures else {})
+            for name, data in drawn.items():
+                write_bytes_atomic(stage / name, data)
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
     stale = (set(FIGURES) | set(TRAJECTORY_FIGURES) | {TRAJECTORY_FILE, REPORT_FILE}) - set(figures) - set(files)
@@ -244,6 +242,31 @@ def run(args: argparse.Namespace) -> int:
         head, _, written = summary.rpartition("\n")
         print("\n".join([head, *transfer.lines, written]) if transfer.lines else summary)
     return 0 if run_.feasible and transfer.ok else EXIT_INFEASIBLE
+
+
+def _plan_figures_in_background(run_, problem):
+    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``); the
+    parent draws ``path.png`` itself, later."""
+    from transfer_planner.forked import BackgroundFiles
+    from transfer_planner.planning import plots
+
+    return BackgroundFiles({
+        "snapshots.png": lambda p: plots.snapshot_figure(p, run_.nlp, run_.result, run_.table, feasible=run_.feasible),
+        "contact_heatmap.png": lambda p: plots.heatmap_figure(p, run_.heatmap, run_.result.optimum,
+                                                              limit_kPa=problem.pressure_limit_Pa["back"] / 1e3,
+                                                              feasible=run_.feasible)})
+
+
+def _trajectory_figures_in_background(transfer, problem):
+    """``trajectory_joints.png`` and ``trajectory_contacts.png`` drawn in a forked process."""
+    from transfer_planner.forked import BackgroundFiles
+    from transfer_planner.timing import plots as tplots
+
+    rejected = not transfer.written
+    return BackgroundFiles({
+        "trajectory_joints.png": lambda p: tplots.joints_figure(p, transfer.trajectory, problem.placement.robot,
+                                                                rejected=rejected),
+        "trajectory_contacts.png": lambda p: tplots.contacts_figure(p, transfer.trajectory, transfer.human, rejected=rejected)})
 
 
 @dataclasses.dataclass(frozen=True)

@@ -356,13 +356,47 @@ def solve_support_ik(model: RobotModel, back_patient_m, thigh_patient_m, placeme
                         kinematics=kinematics)
 
 
+_KINEMATICS: dict = {}
+"""``(robot name, URDF path, frames)`` -> CasADi function of the pads' poses and Jacobians (built once)."""
+
+
+def _pad_kinematics(model: RobotModel, frames: tuple[str, ...]) -> Callable:
+    """``q -> {frame: (p, R, J)}`` as :func:`frame_kinematics` computes it, evaluated by one CasADi
+    SX function of the same tree walk (``build_kinematics_function``; equal to round-off, a few
+    times faster per call than the numpy walk for one configuration — the IK calls it thousands of
+    times). Cached per robot and frames: the kinematics do not depend on the joint limits or named
+    configurations that callers vary (``dataclasses.replace``)."""
+    import casadi as ca
+
+    from transfer_planner.robot.kinematics import build_kinematics_function
+
+    key = (model.name, str(model.urdf_path), frames)
+    fn = _KINEMATICS.get(key)
+    if fn is None:
+        kin = build_kinematics_function(model, frames)
+        q = ca.SX.sym("q", model.n_dof)
+        fn = _KINEMATICS[key] = ca.Function("pad_kinematics", [q], [ca.vertcat(*[ca.vec(o) for o in kin(q)])])
+    n = model.n_dof
+
+    def evaluate(q):
+        flat = np.asarray(fn(np.asarray(q, dtype=float))).ravel()
+        out, i = {}, 0
+        for f in frames:
+            p, R, J = flat[i:i + 3], flat[i + 3:i + 12].reshape(3, 3, order="F"), flat[i + 12:i + 12 + 6 * n].reshape(6, n, order="F")
+            out[f] = (p, R, J)
+            i += 12 + 6 * n
+        return out
+
+    return evaluate
+
+
 class _Problem:
     """The IK problem in the active joints ``x`` (no solver state besides a small cache)."""
 
     def __init__(self, model, supports_robot, normals_robot, q_start, settings, kinematics):
         self.model, self.settings = model, settings
         self.frames = [model.pads[s].frame for s in SIDES]
-        self.kin = kinematics or (lambda q: frame_kinematics(model, q, self.frames))
+        self.kin = kinematics or _pad_kinematics(model, tuple(self.frames))
         movable = set()
         for f in self.frames:
             movable.update(int(model.node_q_index[i]) for i in model.ancestors(f) if model.node_q_index[i] >= 0)

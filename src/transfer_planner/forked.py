@@ -1,0 +1,83 @@
+"""Draw files in a forked child process while the parent computes on (``plan``'s figures).
+
+``BackgroundFiles(jobs)`` forks a child that calls each job ``fn(path)`` with a path in its own
+temporary folder and sends the files' bytes back through a pipe; ``result()`` waits for them
+(``name -> bytes``) or raises the child's error. The child inherits the parent's memory, so a job
+may use anything the parent computed (CasADi functions included) without pickling it; it writes
+nothing the parent sees but the bytes, so where and how the files are written stays the parent's
+job. Where ``fork`` is not available, or this process may use only one CPU, the jobs run in
+``result()`` instead, in the parent, with the same result.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import traceback
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+__all__ = ["BackgroundFiles"]
+
+
+def _render(jobs: Mapping[str, Callable[[Path], object]]) -> dict[str, bytes]:
+    with tempfile.TemporaryDirectory(prefix="transfer_planner-") as tmp:
+        out = {}
+        for name, fn in jobs.items():
+            path = Path(tmp) / name
+            fn(path)
+            out[name] = path.read_bytes()
+        return out
+
+
+def _can_fork() -> bool:
+    import multiprocessing
+
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return cpus >= 2 and "fork" in multiprocessing.get_all_start_methods()
+
+
+class BackgroundFiles:
+    """Files ``name -> fn(path)`` drawn in a forked child (see the module docstring)."""
+
+    def __init__(self, jobs: Mapping[str, Callable[[Path], object]]) -> None:
+        self._jobs = dict(jobs)
+        self._proc = self._conn = None
+        if self._jobs and _can_fork():
+            import multiprocessing
+
+            ctx = multiprocessing.get_context("fork")
+            self._conn, child = ctx.Pipe(duplex=False)
+            for stream in (sys.stdout, sys.stderr):  # the child must not write the parent's buffered text again
+                stream.flush()
+            self._proc = ctx.Process(target=self._child, args=(child,), daemon=True)
+            self._proc.start()
+            child.close()
+
+    def _child(self, conn) -> None:
+        try:
+            conn.send(("ok", _render(self._jobs)))
+        except OSError as exc:  # the environment (disk full, ...): the parent raises it as such
+            conn.send(("oserror", str(exc)))
+        except BaseException as exc:  # a bug: the parent reports it with the child's traceback
+            conn.send(("error", f"{exc.__class__.__name__}: {exc}\n{traceback.format_exc()}"))
+        finally:
+            conn.close()
+
+    def result(self) -> dict[str, bytes]:
+        """The files' bytes, ``name -> bytes`` (waits for the child; runs the jobs here without one)."""
+        if self._proc is None:
+            return _render(self._jobs)
+        try:
+            kind, value = self._conn.recv()
+        except EOFError:
+            kind, value = "error", None
+        self._proc.join()
+        self._conn.close()
+        if kind == "oserror":
+            raise OSError(value)
+        if kind != "ok":
+            raise RuntimeError(f"drawing {', '.join(self._jobs)} failed in the background process: "
+                               f"{value or f'it ended with exit code {self._proc.exitcode} before sending its files'}")
+        return value
