@@ -41,10 +41,11 @@ def _can_fork() -> bool:
 class BackgroundFiles:
     """Files ``name -> fn(path)`` drawn in a forked child (see the module docstring)."""
 
-    def __init__(self, jobs: Mapping[str, Callable[[Path], object]]) -> None:
+    def __init__(self, jobs: Mapping[str, Callable[[Path], object]], *, background: bool = True) -> None:
+        """``background=False``: no child (nothing to overlap with); ``result()`` runs the jobs."""
         self._jobs = dict(jobs)
         self._proc = self._conn = None
-        if self._jobs and _can_fork():
+        if self._jobs and background and _can_fork():
             import multiprocessing
 
             ctx = multiprocessing.get_context("fork")

@@ -197,7 +197,8 @@ def run(args: argparse.Namespace) -> int:
                     heatmap_cells=0 if args.no_figures else 41)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
-    drawing = _plan_figures_in_background(run_, problem) if figures else None  # while the trajectory is built
+    overlap = not args.no_trajectory and problem.with_robot and run_.feasible  # a trajectory will be built meanwhile
+    drawing = _plan_figures_in_background(run_, problem, overlap) if figures else None
     transfer = _build_trajectory(args, scenario, problem, run_)
     if transfer.written:
         files.append(TRAJECTORY_FILE)
@@ -244,9 +245,10 @@ def run(args: argparse.Namespace) -> int:
     return 0 if run_.feasible and transfer.ok else EXIT_INFEASIBLE
 
 
-def _plan_figures_in_background(run_, problem):
-    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``); the
-    parent draws ``path.png`` itself, later."""
+def _plan_figures_in_background(run_, problem, background: bool):
+    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``) while
+    the parent builds the trajectory (``background``; else drawn when asked for, in the parent);
+    the parent draws ``path.png`` itself, later."""
     from transfer_planner.forked import BackgroundFiles
     from transfer_planner.planning import plots
 
@@ -254,7 +256,7 @@ def _plan_figures_in_background(run_, problem):
         "snapshots.png": lambda p: plots.snapshot_figure(p, run_.nlp, run_.result, run_.table, feasible=run_.feasible),
         "contact_heatmap.png": lambda p: plots.heatmap_figure(p, run_.heatmap, run_.result.optimum,
                                                               limit_kPa=problem.pressure_limit_Pa["back"] / 1e3,
-                                                              feasible=run_.feasible)})
+                                                              feasible=run_.feasible)}, background=background)
 
 
 def _trajectory_figures_in_background(transfer, problem):
