@@ -55,6 +55,7 @@ CHECKED: dict[str, Check] = {
         Check(needs=(PLAN,), outputs=("out2/plan.json", "out2/trajectory.csv")),
     "transfer-planner plan scenarios/bmi_normal_female.yaml --out robust/ --robust": Check(outputs=("robust/plan.json",)),
     "transfer-planner plan scenarios/forces_default.yaml --out fast/ --no-trajectory": Check(outputs=("fast/plan.json",)),
+    "transfer-planner plan scenarios/forces_default.yaml --out cmp/ --baselines": Check(outputs=("cmp/plan.json",)),
     "transfer-planner verify out/trajectory.csv --scenario scenarios/forces_default.yaml": Check(needs=(PLAN,)),
     "transfer-planner forces scenarios/forces_default.yaml": Check(),
     "transfer-planner forces --sex female --height-m 1.62 --mass-kg 55 --posture-deg 35,95,80,10 --d-back-m 0.28 "

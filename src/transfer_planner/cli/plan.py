@@ -5,8 +5,9 @@ planner's problem: patient mode, closure, carry ranges against the surrogate's d
 (by creating and removing a file there), ``--warm-start`` (a readable plan.json of this
 problem's shape: knots, robot, robust rows; one planned for another scenario is named in one
 warning and the cold starts run as well, ``planning.warm``), the flag values. Then the plan is solved, re-checked
-with the reference closure (the passive hip for a passive patient), compared with its baselines,
-and ``DIR`` gets, only when everything has been computed (staged, then swapped in as one set; ``io.OutputDir``):
+with the reference closure (the passive hip for a passive patient), with ``--baselines`` compared
+with its baselines (two more solves, so only when asked), and ``DIR`` gets, only when everything
+has been computed (staged, then swapped in as one set; ``io.OutputDir``):
 
 * ``plan.json``: the plan and every number behind it (``planning.report``);
 * ``resolved_scenario.yaml``: the scenario with every default filled in;
@@ -66,7 +67,10 @@ def register(subparsers) -> None:
     p.add_argument("--knots", type=_int_arg, metavar="N", help="posture knots from the lifted start to the carry posture, 3-200 "
                                                               "(default plan.n_knots)")
     p.add_argument("--starts", type=_int_arg, metavar="N", help="deterministic IPOPT cold starts, 1-64 (default solver.n_starts)")
-    p.add_argument("--no-baselines", action="store_true", help="skip the textbook and friction-ratio baselines (faster re-planning)")
+    baselines = p.add_mutually_exclusive_group()
+    baselines.add_argument("--baselines", action="store_true", help="also solve the textbook and friction-ratio baselines "
+                                                                     "(plan.json's baselines; about 1-2 s more)")
+    baselines.add_argument("--no-baselines", action="store_true", help="no baselines (the default; kept for older command lines)")
     p.add_argument("--no-figures", action="store_true", help="no PNG figures and no report.html (plan.json, resolved_scenario.yaml and trajectory.csv only)")
     p.add_argument("--no-trajectory", action="store_true", help="skip the time-parameterized transfer (trajectory.csv and its "
                                                                 "figures): faster re-planning")
@@ -170,20 +174,24 @@ def run(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, n_starts=args.starts)
     if warm is not None:  # the shape check needs the rows: build once here (cheap next to the solve)
         check_warm_shape(warm, build_nlp(problem, smoothness_weight=settings.smoothness_weight))
-    run_ = run_plan(problem, settings, warm_start=warm.data() if warm is not None else None, baselines=not args.no_baselines,
+    run_ = run_plan(problem, settings, warm_start=warm.data() if warm is not None else None, baselines=args.baselines,
                     heatmap_cells=0 if args.no_figures else 41, warm_start_other="; ".join(warm_other) or None)
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
+    overlap = not args.no_trajectory and problem.with_robot and run_.feasible  # a trajectory will be built meanwhile
+    drawing = _plan_figures_in_background(run_, problem, overlap) if figures else None
     transfer = _build_trajectory(args, scenario, problem, run_)
     if transfer.written:
         files.append(TRAJECTORY_FILE)
     if transfer.trajectory is not None and not args.no_figures:
         figures += [*TRAJECTORY_FIGURES, REPORT_FILE]
+        drawing_trajectory = _trajectory_figures_in_background(transfer, problem)  # while report.html is written
     payload = plan_payload(scenario=scenario, scenario_source=str(args.scenario), nlp=run_.nlp, result=run_.result,
                            settings=settings, table=run_.table, feasible=run_.feasible, violated=run_.violated,
                            baselines=run_.baselines, reference=run_.reference, heatmap=run_.heatmap_summary(),
                            figures=figures, timings={**run_.timings_s, **transfer.timings_s}, warm_start_file=args.warm_start,
-                           warm_start_other=warm_other)
+                           warm_start_other=warm_other,
+                           baselines_skipped=None if args.baselines else "not computed: pass --baselines")
     payload["trajectory"] = transfer.payload
     from transfer_planner.cli.verify import world_report
 
@@ -191,15 +199,10 @@ def run(args: argparse.Namespace) -> int:
     payload["world"] = world.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:
-            from transfer_planner.timing import plots as tplots
             from transfer_planner.timing.csvio import write_trajectory
 
             if transfer.written:
                 write_trajectory(stage / TRAJECTORY_FILE, transfer.trajectory, problem.placement.robot, scenario)
-            if not args.no_figures:
-                rejected = not transfer.written
-                tplots.joints_figure(stage / "trajectory_joints.png", transfer.trajectory, problem.placement.robot, rejected=rejected)
-                tplots.contacts_figure(stage / "trajectory_contacts.png", transfer.trajectory, transfer.human, rejected=rejected)
         if REPORT_FILE in figures:
             from transfer_planner.report import write_report
 
@@ -207,12 +210,13 @@ def run(args: argparse.Namespace) -> int:
                          human_limits=transfer.human, verification=transfer.report, chair=scenario.chair, scenario=scenario,
                          summary=_report_summary(args, run_, transfer))
         if figures:
+            from transfer_planner.io import write_bytes_atomic
             from transfer_planner.planning import plots
 
             plots.path_figure(stage / "path.png", run_.table, feasible=run_.feasible)
-            plots.snapshot_figure(stage / "snapshots.png", run_.nlp, run_.result, run_.table, feasible=run_.feasible)
-            plots.heatmap_figure(stage / "contact_heatmap.png", run_.heatmap, run_.result.optimum,
-                                 limit_kPa=problem.pressure_limit_Pa["back"] / 1e3, feasible=run_.feasible)
+            drawn = drawing.result() | (drawing_trajectory.result() if REPORT_FILE in figures else {})
+            for name, data in drawn.items():
+                write_bytes_atomic(stage / name, data)
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
     if args.json:
@@ -222,6 +226,32 @@ def run(args: argparse.Namespace) -> int:
         head, _, written = summary.rpartition("\n")
         print("\n".join([head, *transfer.lines, *world.lines, written]) if transfer.lines or world.lines else summary)
     return 0 if run_.feasible and transfer.ok and not world.blocks else EXIT_INFEASIBLE
+
+
+def _plan_figures_in_background(run_, problem, background: bool):
+    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``) while
+    the parent builds the trajectory (``background``; else drawn when asked for, in the parent);
+    the parent draws ``path.png`` itself, later."""
+    from transfer_planner.forked import BackgroundFiles
+    from transfer_planner.planning import plots
+
+    return BackgroundFiles({
+        "snapshots.png": lambda p: plots.snapshot_figure(p, run_.nlp, run_.result, run_.table, feasible=run_.feasible),
+        "contact_heatmap.png": lambda p: plots.heatmap_figure(p, run_.heatmap, run_.result.optimum,
+                                                              limit_kPa=problem.pressure_limit_Pa["back"] / 1e3,
+                                                              feasible=run_.feasible)}, background=background)
+
+
+def _trajectory_figures_in_background(transfer, problem):
+    """``trajectory_joints.png`` and ``trajectory_contacts.png`` drawn in a forked process."""
+    from transfer_planner.forked import BackgroundFiles
+    from transfer_planner.timing import plots as tplots
+
+    rejected = not transfer.written
+    return BackgroundFiles({
+        "trajectory_joints.png": lambda p: tplots.joints_figure(p, transfer.trajectory, problem.placement.robot,
+                                                                rejected=rejected),
+        "trajectory_contacts.png": lambda p: tplots.contacts_figure(p, transfer.trajectory, transfer.human, rejected=rejected)})
 
 
 @dataclasses.dataclass(frozen=True)
