@@ -202,6 +202,10 @@ def test_planted_obstacle_in_the_base_path_is_caught_naming_pair_and_time(defaul
     monkeypatch.setattr(world_check, "WORLD_CHECK_IS_GATE", True)
     assert alone.blocks and hit.blocks
     clear = dataclasses.replace(hit, pairs=tuple(x for x in hit.pairs if x.min_clearance_m >= CLEARANCE_M))
+    # every pair clear, the world limits still violated (the release height first): the gate names it
+    assert clear.gate().startswith("world/release_height ") and clear.blocks
+    assert clear.gate().endswith(f"; {len(hit.limits_violated)} world limits violated")
+    clear = dataclasses.replace(clear, limits=tuple(x for x in hit.limits if x.ok))
     assert clear.gate() == "" and not clear.blocks
 
 
@@ -233,9 +237,15 @@ def test_report_section_and_summary_lines(default):
     assert first["pair"] == w.violations[0].name and set(first) >= {"min_clearance_m", "penetration_m", "time_s", "segment"}
     assert len(doc["declared_contacts"]) == len(w.contacts)
     lines = w.summary_lines()
-    assert len(lines) == min(len(w.violations), 5) + 1
-    assert lines[-1].startswith(f"warning   world: {len(w.violations)} pairs closer than 0.03 m (worst {w.violations[0].name} ")
-    assert lines[-1].endswith("the transfer is not yet planned around the bed, chair and body (issue 15)")
+    bad = w.limits_violated
+    assert len(lines) == min(len(w.violations), 5) + 1 + (len(bad) + 1 if bad else 0)
+    pairs_warning = lines[min(len(w.violations), 5)]
+    assert pairs_warning.startswith(f"warning   world: {len(w.violations)} pairs closer than 0.03 m (worst {w.violations[0].name} ")
+    assert pairs_warning.endswith("the transfer is not yet planned around the bed, chair and body (issue 15)")
+    # the world limits: one line per violated one, then their count
+    assert doc["n_limits_violated"] == len(bad) and set(doc["limits"]) == {x.name for x in w.limits}
+    assert [ln.removeprefix("world     ").split(" ")[0] for ln in lines[-len(bad) - 1:-1]] == [x.name for x in bad]
+    assert lines[-1].startswith(f"warning   world: {len(bad)} of {len(w.limits)} world limits violated (")
 
 
 def test_bad_clearance_and_trajectory_are_one_line_errors(default):
@@ -282,7 +292,8 @@ def test_verify_reports_the_world_without_changing_the_exit_code(default, tmp_pa
     rc2 = main(["verify", str(tmp_path / "trajectory.csv"), "--scenario", str(sc_path)])
     out = capsys.readouterr().out
     assert rc2 == rc and f"warning   world: {len(w.violations)} pairs closer than 0.03 m" in out
-    assert out.count("\nworld     ") == min(len(w.violations), 5)
+    assert out.count("\nworld     ") == min(len(w.violations), 5) + len(w.limits_violated)
+    assert {k: v["status"] for k, v in world["limits"].items()} == {x.name: x.status for x in w.limits}
 
 
 def test_a_robot_the_check_cannot_model_is_reported_not_checked(default, monkeypatch):
@@ -302,3 +313,102 @@ def test_a_robot_the_check_cannot_model_is_reported_not_checked(default, monkeyp
     monkeypatch.setattr(world_check, "WORLD_CHECK_IS_GATE", True)
     with pytest.raises(InputError, match="collision.geometry"):
         world_report(case, traj, case.robot)
+
+
+# ---------------------------------------------------------------------------------------------
+# the world limits (world.end_state): release height, seated end state, load ramp, pad coverage, slide
+# ---------------------------------------------------------------------------------------------
+
+
+def test_default_transfer_releases_the_person_in_the_air(default):
+    # issue 15: "released with the thigh contact about 18 cm above the seat", MuJoCo replay: lowest body
+    # surface 0.138 m; independently, coal's distance of the lowest seated shape to the seat box then
+    case, traj, w = default
+    r = w.limit("world/release_height")
+    carried = np.flatnonzero(traj.carried)
+    assert r.time_s == pytest.approx(traj.t_s[carried[-1] + 1]) and not r.ok and r.limit == 0.01
+    assert 0.10 < r.value < 0.20
+    assert r.details["seat_top_m"] == pytest.approx(case.scenario.chair.seat_height_m, abs=1e-12)
+    name = f"{r.details['lowest_shape']}<->chair.seat"
+    # the lowest point lies above the seat's footprint: the distance to the box is the height above its top
+    assert _direct_distance(case, traj, name, r.time_s) == pytest.approx(r.value, abs=COAL_TOL_M)
+
+
+def test_default_transfer_is_not_seated_at_the_end(default):
+    # issue 15: "the set-down keeps the carry posture, with the trunk 38° from horizontal ... No seated
+    # posture is ever reached"; the pelvis itself ends over the seat
+    case, traj, w = default
+    s = w.limit("world/seated")
+    c = s.details["components"]
+    assert s.time_s == traj.t_s[-1] and not s.ok and s.value == len(s.details["out_of_tolerance"])
+    assert c["pelvis_on_seat"]["ok"] and c["pelvis_on_seat"]["value"] == 0.0
+    q = traj.q[-1, case.robot.n_dof:]
+    lean = c["trunk_recline"]["trunk_lean_back_deg"]
+    # the chair faces the way the plane's -x... whichever: the trunk's angle from vertical is |90° - |phi3||
+    assert abs(lean) == pytest.approx(abs(90.0 - abs(np.degrees(q[2]))), abs=1e-9)
+    assert abs(lean) > 45.0 and not c["trunk_recline"]["ok"]  # the carry posture's trunk, 38° from horizontal
+    assert c["knee"]["knee_flexion_deg"] == pytest.approx(abs(np.degrees(q[4] - q[3])), abs=1e-9)
+
+
+def test_default_transfer_loads_the_whole_weight_in_one_sample(default):
+    from transfer_planner.planning import problem_from_case
+    from transfer_planner.timing.transfer import contact_series
+
+    case, traj, w = default
+    ld = w.limit("world/load_ramp")
+    human = verification_limits(problem_from_case(case), traj.d_back_m, traj.d_thigh_m, case.scenario.limits.head_acceleration_m_s2)
+    cs = contact_series(traj, human)
+    carried = np.flatnonzero(traj.carried)
+    first, last = carried[0], carried[-1]
+    # independently: the load jumps from nothing to the first carried sample's, and back after the last
+    assert ld.details["lift_off_step_N"] == pytest.approx(cs["N_back_N"][first] + cs["N_thigh_N"][first], rel=1e-12)
+    assert ld.details["release_step_N"] == pytest.approx(cs["N_back_N"][last] + cs["N_thigh_N"][last], rel=1e-12)
+    weight = case.human.mass_kg * 9.81
+    assert ld.limit == pytest.approx(weight / (0.5 * RATE_HZ)) and ld.details["fraction_of_weight"] > 0.8 and not ld.ok
+    # the limit key decides: a 10 ms "ramp" at 50 Hz allows the whole weight in a sample (and more)
+    d = case.scenario.to_dict()
+    d["limits"]["load_ramp_s"] = 0.1 * weight / (ld.value * RATE_HZ)
+    w2 = check_transfer_world(Scenario.from_mapping(d), traj, case.robot, clearance_m=CLEARANCE_M)
+    assert w2.limit("world/load_ramp").ok and w2.limit("world/load_ramp").value == pytest.approx(ld.value, rel=1e-12)
+
+
+def test_default_transfer_contacts_slide_and_overhang_the_pads(default):
+    # issue 15: the back contact slides 26–38 cm during the set-down and 9–16 cm during the posture
+    # adjustment, ending at or past the pad's end; about half of the thighs' width on the unpadded arm.
+    # Independently: the pad's collision cylinder (the URDF shape, its own FK through pinocchio's
+    # GeometryModel) gives the contact point's coordinate along the pad's axis and the pad's length.
+    from transfer_planner.human.mechanics import contact_points
+
+    case, traj, w = default
+    robot = case.robot
+    back = w.limit("world/contact_slide/back")
+    assert not back.ok and back.limit == 0.02
+    assert 0.15 < back.details["per_segment_m"]["set_down"] < 0.40
+    assert 0.05 < back.details["per_segment_m"]["posture_adjustment"] < 0.20
+    assert back.value == pytest.approx(back.details["along_pad_max_m"] - back.details["along_pad_min_m"])
+    for region in ("back", "thigh"):
+        cov = w.limit(f"world/pad_coverage/{region}")
+        i = int(round(cov.time_s * traj.rate_Hz))
+        pad = next(s for s in robot_collision_model(robot).shapes(traj.q[i, : robot.n_dof]) if s.name == cov.details["pad"])
+        assert 2.0 * pad.geometry.half_length_m == pytest.approx(cov.details["pad_length_m"], abs=1e-12)
+        p_b, p_t = contact_points(case.human, traj.q[i, robot.n_dof:], traj.d_back_m, traj.d_thigh_m)
+        p2 = p_b if region == "back" else p_t
+        plane = PatientPlane.from_scenario(case.scenario)
+        point = plane.to_world(p2) + traj.plane_offset_m[i]
+        along = float((point - pad.pose.translation_m) @ pad.pose.rotation[:, 2])  # the cylinder's axis: its local z
+        # the URDF's cylinder is turned onto the pad's +x by rpy 0 1.5708 0: 3.7e-6 rad off pi/2, over the
+        # contact's < 0.3 m from the pad centre, < 1.2e-6 m
+        assert abs(along) == pytest.approx(abs(cov.details["contact_along_pad_m"]), abs=2e-6)
+        expected_inset = 0.5 * cov.details["pad_length_m"] - abs(along) - 0.5 * cov.details["breadth_m"]
+        assert cov.value == pytest.approx(expected_inset, abs=2e-6) and cov.details["overhang_m"] > 0.05 and not cov.ok
+    # the breadths are the body shapes': the thighs' outer extent, the trunk box's breadth (ANSUR II)
+    thigh = w.limit("world/pad_coverage/thigh")
+    shapes = {s.name: s for s in body_shapes(case.human, traj.q[0, robot.n_dof:], PatientPlane.from_scenario(case.scenario))}
+    l, r = shapes["person.thigh_left"], shapes["person.thigh_right"]
+    outer = abs(l.pose.translation_m[0] - r.pose.translation_m[0]) + l.geometry.radius_m + r.geometry.radius_m
+    assert thigh.details["breadth_m"] == pytest.approx(outer, abs=1e-12)
+    # the limit key decides the slide's verdict
+    d = case.scenario.to_dict()
+    d["limits"]["contact_slide_m"] = 0.5
+    w2 = check_transfer_world(Scenario.from_mapping(d), traj, robot, clearance_m=CLEARANCE_M)
+    assert w2.limit("world/contact_slide/back").ok and w2.limit("world/contact_slide/back").value == pytest.approx(back.value)

@@ -461,7 +461,13 @@ class LimitsSpec(_Strict):
     (Anderson et al. 2007) their active hip moment may use; ``head_acceleration_m_s2``: largest
     head acceleration during the motion; ``world_clearance_m``: the clearance every pair of the robot,
     the person, the bed, the chair and the floor must keep outside its declared contacts (issue 15;
-    ``world.check``: reported by ``plan`` and ``verify``, not yet planned around).
+    ``world.check``: reported by ``plan`` and ``verify``, not yet planned around). The world limits
+    (``world.end_state``, reported alike): ``release_height_m``, the body's seated surfaces at most
+    this high above the seat when the pads stop carrying; ``load_ramp_s``, the shortest time over
+    which the whole body weight may come onto or off the pads (the largest load step per sample is
+    ``m g / (load_ramp_s · rate)``); ``pad_margin_m``, how far inside the padded length the body's
+    breadth must end at each contact; ``contact_slide_m``, how far a contact may move along its
+    forearm while carried.
     """
 
     pressure_kPa: PressureLimitsSpec = Field(default_factory=PressureLimitsSpec)
@@ -469,6 +475,10 @@ class LimitsSpec(_Strict):
     strength_fraction: _num(0.0, 1.0) = 0.5
     head_acceleration_m_s2: _num(0.0, 20.0, "m/s^2", low_open=True) = HEAD_ACCELERATION_DEFAULT
     world_clearance_m: _num(0.0, 0.3, "m") = 0.03
+    release_height_m: _num(0.0, 0.1, "m") = 0.01
+    load_ramp_s: _num(0.0, 10.0, "s", low_open=True) = 0.5
+    pad_margin_m: _num(0.0, 0.2, "m") = 0.02
+    contact_slide_m: _num(0.0, 0.5, "m") = 0.02
 
 
 class BackPressureSpec(_Strict):

@@ -20,7 +20,12 @@ chair and the floor along the trajectory, with the declared contacts in their ti
   base on the floor throughout (``ROBOT_ON_FLOOR``). Outside its window a declared pair is checked
   like every other pair.
 
-A pair closer than ``clearance_m`` (penetrating pairs included) makes the status ``TOO_CLOSE``.
+The world limits (``world.end_state``): the release height, the seated end state, the load ramp,
+the pad coverage and the contact slide, each a named entry (``world/<name>``: value, limit, time,
+segment, ok/violated) against the scenario's ``limits``.
+
+A pair closer than ``clearance_m`` (penetrating pairs included) makes the status ``TOO_CLOSE``; else
+a violated world limit makes it ``LIMIT_VIOLATED``.
 The transfer is not yet planned around the world (issue 15 §5), so for now the check is a report:
 ``plan`` and ``verify`` print it and write it to their JSON, and their exit codes do not depend on
 it. ``WORLD_CHECK_IS_GATE`` turns it into a gate (``WorldCheck.blocks``): one line, once the
@@ -62,6 +67,8 @@ class WorldStatus(enum.Enum):
     """Every checked pair keeps the clearance."""
     TOO_CLOSE = "too_close"
     """A pair comes closer than the clearance, or penetrates."""
+    LIMIT_VIOLATED = "limit_violated"
+    """Every pair keeps the clearance, a world limit (``world.end_state``) is violated."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,6 +155,9 @@ class WorldCheck:
         The signed distance of every pair at every sample (``world.clearance``).
     planned_around : bool
         ``False``: the transfer is not yet planned around the world (``NOT_PLANNED_AROUND``).
+    limits : tuple of WorldLimit
+        The world limits (``world.end_state``): release height, seated end state, load ramp, pad
+        coverage and contact slide.
     """
 
     status: WorldStatus
@@ -161,6 +171,7 @@ class WorldCheck:
     check_time_s: float
     clearances: object
     planned_around: bool = False
+    limits: tuple = ()
 
     @property
     def success(self) -> bool:
@@ -170,6 +181,18 @@ class WorldCheck:
     def violations(self) -> tuple[PairResult, ...]:
         """Pairs closer than ``clearance_m``, closest first."""
         return tuple(p for p in self.pairs if p.min_clearance_m < self.clearance_m)
+
+    @property
+    def limits_violated(self) -> tuple:
+        """The world limits that do not hold (``world.end_state.WorldLimit``), in check order."""
+        return tuple(x for x in self.limits if not x.ok)
+
+    def limit(self, name: str):
+        """A world limit by name (``world/release_height``, ``world/pad_coverage/back``, ...)."""
+        for x in self.limits:
+            if x.name == name:
+                return x
+        raise KeyError(name)
 
     def pair(self, name: str) -> PairResult:
         """A checked pair by name (either order)."""
@@ -186,7 +209,8 @@ class WorldCheck:
         clearance and time: the violation ``plan``/``verify`` name once the check is a gate."""
         v = self.violations
         if not v:
-            return ""
+            bad = self.limits_violated
+            return f"{bad[0].describe()}; {len(bad)} world limit{'s' if len(bad) != 1 else ''} violated" if bad else ""
         w = v[0]
         return (f"world/{w.name}: clearance {w.min_clearance_m:.3f} m < {self.clearance_m:g} m at t = {w.time_s:.2f} s "
                 f"({w.segment}); {len(v)} pair{'s' if len(v) != 1 else ''} closer than {self.clearance_m:g} m")
@@ -208,6 +232,11 @@ class WorldCheck:
         else:
             lines.insert(0, f"world     every one of {self.n_pairs} pairs keeps {self.clearance_m:g} m; the transfer is not "
                             "yet planned around the bed, chair and body (issue 15)")
+        bad = self.limits_violated
+        lines += [f"world     {x.describe()}" for x in bad]
+        if bad:
+            lines.append(f"warning   world: {len(bad)} of {len(self.limits)} world limits violated ("
+                         f"{', '.join(x.name.removeprefix('world/') for x in bad)})")
         return lines
 
     def to_dict(self) -> dict:
@@ -220,7 +249,9 @@ class WorldCheck:
                 "below_clearance": [p.to_dict() for p in v],
                 "closest": self.pairs[0].to_dict() if self.pairs else None,
                 "declared_windows_s": {k: list(w) for k, w in self.windows_s.items()},
-                "declared_contacts": [c.to_dict() for c in self.contacts], "check_time_s": self.check_time_s}
+                "declared_contacts": [c.to_dict() for c in self.contacts], "check_time_s": self.check_time_s,
+                "limits": {x.name: x.to_dict() for x in self.limits},
+                "n_limits_violated": len(self.limits_violated)}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -355,6 +386,15 @@ def check_transfer_world(case_or_scenario, trajectory, robot, *, clearance_m: fl
         windows_out.append(ContactWindow(c.first, c.second, c.when, c.reason, float(d.from_s), float(d.to_s),
                                          float(h.min_distance_m) if h is not None else math.inf,
                                          float(h.time_min_s) if h is not None else math.nan))
+    from transfer_planner.world.end_state import world_limits
+
+    case = case_or_scenario if hasattr(case_or_scenario, "robot") and hasattr(case_or_scenario, "human") else None
+    if case is None:
+        from transfer_planner.case import prepare_case
+
+        case = prepare_case(scenario)
+    limits = world_limits(case, trajectory, robot, scene, motion, where)
+    bad = [x for x in limits if not x.ok]
     below = [p for p in results if p.min_clearance_m < clearance_m]
     if below:
         status = WorldStatus.TOO_CLOSE
@@ -363,9 +403,13 @@ def check_transfer_world(case_or_scenario, trajectory, robot, *, clearance_m: fl
         status = WorldStatus.CLEAR
         closest = f"; closest {results[0].describe()}" if results else ""
         message = f"every one of {len(pairs)} pairs keeps {clearance_m:g} m{closest}"
+    if bad:
+        if not below:
+            status = WorldStatus.LIMIT_VIOLATED
+        message += f"; {len(bad)} of {len(limits)} world limits violated ({', '.join(x.name for x in bad)})"
     return WorldCheck(status=status, message=message, clearance_m=float(clearance_m), n_samples=int(t_s.size),
                       n_pairs=len(pairs), pairs=tuple(results), contacts=tuple(windows_out), windows_s=dict(windows),
-                      check_time_s=time.perf_counter() - t_start, clearances=tc)
+                      check_time_s=time.perf_counter() - t_start, clearances=tc, limits=limits)
 
 
 @dataclass(frozen=True, slots=True)
