@@ -90,6 +90,10 @@ class WorldLimit:
         """``world/release_height 0.138 m > 0.01 m at 20.88 s (retreat)``."""
         op = ("<=" if self.ok else ">") if self.sense == "max" else (">=" if self.ok else "<")
         note = f"; {self.note}" if self.note else ""
+        if self.unit == "components":  # world/seated: how many of its components are out of tolerance
+            n = len(self.details.get("components", {}))
+            return (f"{self.name} {int(self.value)} of {n} components out of tolerance at {self.time_s:.2f} s "
+                    f"({self.segment}){note}")
         return (f"{self.name} {self.value:.4g} {self.unit} {op} {self.limit:g} {self.unit} at {self.time_s:.2f} s "
                 f"({self.segment}){note}")
 
