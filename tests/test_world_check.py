@@ -170,6 +170,8 @@ def test_declared_contacts_in_their_window_are_not_violations_outside_they_are(d
     assert p in w2.violations and inside.from_s <= p.time_s <= inside.to_s
     assert p.min_clearance_m == pytest.approx(inside.min_distance_m, abs=COAL_TOL_M)
     assert "loaded" not in w2.windows_s
+    # nobody carried: no release, no pad loads, no contacts on the pads; only the end state is checked
+    assert [x.name for x in w2.limits] == ["world/seated"]
 
 
 # ---------------------------------------------------------------------------------------------
