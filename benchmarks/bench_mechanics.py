@@ -11,7 +11,6 @@ reported per sample (running it on 1e6 samples would take minutes and measure th
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 

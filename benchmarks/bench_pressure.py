@@ -35,7 +35,7 @@ from transfer_planner.pressure.band import fixed_pad_band, pressure_band, region
 from transfer_planner.pressure.cases import case_loading, case_problem
 from transfer_planner.pressure.fe import FEContactProblem, FELoading, FEMesh, solve_contact
 from transfer_planner.pressure.fit import H_BANDS, L_BANDS
-from transfer_planner.pressure.hertz import DEFAULT_BACK, DEFAULT_THIGH, PressureRegion, line_contact_pressure
+from transfer_planner.pressure.hertz import DEFAULT_BACK, DEFAULT_THIGH, line_contact_pressure
 from transfer_planner.pressure.model import ContactParams, PressureStatus, casadi_function, contact_pressure, effective_cover_modulus, load_model
 
 

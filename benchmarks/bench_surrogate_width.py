@@ -17,7 +17,6 @@ net measured in the same run. The machine is shared and noisy: compare ratios.
 from __future__ import annotations
 
 import argparse
-import time
 
 import casadi as ca
 import numpy as np

@@ -84,7 +84,6 @@ def test_outside_the_training_domain_warns_or_fails(caplog):
 def test_collinear_contacts_are_fine_for_the_squeeze_closures_only():
     from scipy.optimize import brentq
 
-    from transfer_planner.human.mechanics import support_conditioning
     from transfer_planner.human.posture import posture_to_q
 
     case = prepare_case(_scenario())

@@ -30,7 +30,7 @@ from transfer_planner.human.closures import (
     solve_loads,
 )
 from transfer_planner.human.hip import hip_strength_Nm, riener_edrich_hip_moment_Nm
-from transfer_planner.human.mechanics import LOAD_NAMES, contact_points, load_family, loads, support_conditioning
+from transfer_planner.human.mechanics import contact_points, load_family, loads, support_conditioning
 from transfer_planner.human.posture import posture_to_q
 from transfer_planner.human.recruitment import ReferenceRecruitment
 from twin_mechanics import newton_euler_residual

@@ -36,7 +36,7 @@ import twin_mechanics as twin  # noqa: E402
 
 from transfer_planner.conventions import G, TOL_CASADI_NUMPY, TOL_FD_RTOL, TOL_TWIN  # noqa: E402
 from transfer_planner.human import mechanics as mech  # noqa: E402
-from transfer_planner.human.model import ContactSurfaces, HumanModel, Link  # noqa: E402
+from transfer_planner.human.model import HumanModel  # noqa: E402
 from transfer_planner.human.posture import posture_to_q  # noqa: E402
 
 ATOL_HAND = 1e-6

@@ -26,7 +26,6 @@ from transfer_planner.pressure.model import (
     PressureStatus,
     casadi_function,
     contact_pressure,
-    load_model,
 )
 
 BACK = ContactParams(pad_radius_m=0.06, cover_thickness_m=0.01, cover_modulus_Pa=600e3, tissue_modulus_Pa=38e3, tissue_thickness_m=0.027)

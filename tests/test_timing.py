@@ -26,13 +26,10 @@ import numpy as np
 import pytest
 import toppra
 
-from transfer_planner.case import prepare_case
 from transfer_planner.conventions import G
 from transfer_planner.human.mechanics import contact_force_vectors, contact_points, Loads
 from transfer_planner.human.posture import q_to_posture
-from transfer_planner.planning import PlanSettings, problem_from_case, solve
 from transfer_planner.planning.paths import evaluate_paths
-from transfer_planner.scenario import Scenario
 from transfer_planner.timing import (
     HumanLimits,
     RetimeSettings,
@@ -40,7 +37,6 @@ from transfer_planner.timing import (
     TimeScaled,
     VerifyStatus,
     human_load_coefficients,
-    plan_path,
     retime,
     verify_trajectory,
 )

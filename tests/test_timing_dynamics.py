@@ -30,16 +30,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from transfer_planner.case import prepare_case
 from transfer_planner.conventions import G
 from transfer_planner.human.closures import LoadQuery, PassiveHip
 from transfer_planner.human.mechanics import contact_force_vectors, contact_points, load_family
 from transfer_planner.human.recruitment import ReferenceRecruitment
-from transfer_planner.planning import PlanSettings, problem_from_case, solve
 from transfer_planner.robot.kinematics import gravity_torques
 from transfer_planner.robot.loads import PadLoad, joint_loads
-from transfer_planner.scenario import Scenario
-from transfer_planner.timing import HumanLimits, RetimeSettings, RetimeStatus, TimeScaled, plan_path, retime, verify_trajectory
+from transfer_planner.timing import HumanLimits, RetimeSettings, RetimeStatus, TimeScaled, retime, verify_trajectory
 from transfer_planner.timing.base_travel import BaseTravelStatus, base_travel_limits, travel_state
 from transfer_planner.timing.dynamics import inverse_dynamics, pad_wrenches_from_loads, torque_coefficients
 from transfer_planner.timing.limits import verification_limits

@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 
 from transfer_planner.batch.description import BatchDescription, scenario_for_patient
-from transfer_planner.batch.grid import SLOTS
 from transfer_planner.conventions import G
 from transfer_planner.human.closures import LoadQuery
 from transfer_planner.human.hip import hip_strength_Nm, passive_hip_moment_Nm

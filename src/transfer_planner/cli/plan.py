@@ -24,8 +24,10 @@ has been computed (staged, then swapped in as one set; ``io.OutputDir``):
   section (per-phase and per-segment durations, the verification report, geometry, warnings);
 * with a trajectory: the world check (``world.check``, issue 15): the pairs of the robot, the person,
   the bed, the chair and the floor closer than ``limits.world_clearance_m`` are named on stdout and in
-  plan.json's ``world`` section, with the declared contacts' windows. A report: the transfer is not
-  yet planned around the world (``"planned_around": false``), and the exit code does not depend on it.
+  plan.json's ``world`` section, with the declared contacts' windows and the end-state and contact
+  limits (``world.end_state``: release height, seated posture, load ramp, pad coverage, contact slide).
+  A report: the transfer is not yet planned around the world (``"planned_around": false``), and the
+  exit code does not depend on it.
 
 Exit codes: 0 a feasible plan (and, when built, a verified trajectory); 3 no plan satisfies every
 constraint (the least-violating plan is written, marked ``"status": "infeasible"``, and the
@@ -38,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any

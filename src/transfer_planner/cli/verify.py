@@ -23,8 +23,10 @@ scenario's contact bounds (``contact/<region>/bounds``: e.g. a back contact beyo
 
 The world check (``world.check``, issue 15): every named pair of the robot, the person, the bed, the
 chair and the floor along the file, the pairs closer than ``limits.world_clearance_m`` named with
-their clearance and time, the declared contacts in their windows (``world`` in ``--json``). It is a
-report: the transfer is not yet planned around the world, and it does not change the exit code.
+their clearance and time, the declared contacts in their windows, and the end-state and contact
+limits of ``world.end_state`` (release height, seated posture, load ramp, pad coverage, contact slide
+along the forearms; ``world`` in ``--json``). It is a report: the transfer is not yet planned around
+the world, and it does not change the exit code.
 
 Exit codes: 0 every limit holds; 3 a limit is violated (the worst ones are named with the joint
 or contact and the time); 2 bad input (one line: the file, the line, the column or metadata field);

@@ -62,7 +62,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from transfer_planner.errors import InputError, TransferPlannerError
-from transfer_planner.robot.kinematics import frame_kinematics, frame_pose
+from transfer_planner.robot.kinematics import frame_pose
 from transfer_planner.robot.model import SIDES, RobotModel
 
 logger = logging.getLogger(__name__)
