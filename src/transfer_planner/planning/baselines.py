@@ -12,11 +12,20 @@
   re-evaluated with the reference closure (``reference_closure``: the reference recruitment model,
   or the passive hip for a passive patient; ``verify_plan(..., closure)``): what that model's plan
   really costs and which limits it breaks when the person behaves like the reference model says.
+
+``versus_plan`` compares a re-checked baseline with the plan under the same reference closure. A
+baseline that holds there with a lower peak back pressure than the plan *beats* it, and the report
+must say why, never silently (``BaselineComparison.reason``): the baseline leaves the surrogate's
+training domain, which the planner may not (``domain_excursions``: the row, its value, its bound
+and the knot), the plan minimizes the peak of its own closure (the surrogate) or of its worst model
+(a robust plan), whose reference peak differs by the network's model error, or the plan itself is
+infeasible.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,8 +39,9 @@ from transfer_planner.planning.problem import POSTURE, PlanProblem
 from transfer_planner.planning.result import PlanResult
 from transfer_planner.planning.settings import PlanSettings
 
-__all__ = ["Baseline", "ReferenceCheck", "fixed_bounds", "friction_ratio_baseline", "reference_check", "solve_fixed_path",
-           "textbook_baseline", "textbook_placement", "violations"]
+__all__ = ["Baseline", "BaselineComparison", "DomainExcursion", "ReferenceCheck", "domain_excursions", "fixed_bounds",
+           "friction_ratio_baseline", "reference_check", "solve_fixed_path", "textbook_baseline", "textbook_placement",
+           "versus_plan", "violations"]
 
 
 def fixed_bounds(nlp: PlanNLP, posture_rad, d_back_m: float, d_thigh_m: float):
@@ -238,3 +248,132 @@ def friction_ratio_baseline(problem: PlanProblem, settings: PlanSettings, *, rat
         f"optimum of the planner with the friction-ratio closure f_{contact} = {ratio:g} N_{contact} (no surrogate), "
         f"re-evaluated with the {check.closure} closure"), result=result, violated=violations(result, nlp, settings.tol),
         reference=check, extra={"ratio": ratio, "contact": contact})
+
+
+@dataclass(frozen=True, slots=True)
+class DomainExcursion:
+    """Worst point of a plan outside one row of the surrogate's training domain.
+
+    ``row``: the NLP group and the quantity (``surrogate/domain[box] d_thigh_m``,
+    ``surrogate/domain theta_h - alpha`` …); ``value`` and the allowed ``[low, high]`` in ``unit``
+    (rad, m or 1); ``knot``: where the value is furthest outside.
+    """
+
+    row: str
+    value: float
+    low: float
+    high: float
+    unit: str
+    knot: int
+
+    def text(self) -> str:
+        return f"{self.row} = {self.value:.4g} {self.unit} at knot {self.knot}, outside [{self.low:.4g}, {self.high:.4g}]"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"row": self.row, "value": self.value, "low": self.low, "high": self.high, "unit": self.unit, "knot": self.knot}
+
+
+def domain_excursions(domain, human, posture_rad, d_back_m: float, d_thigh_m: float, *,
+                      tol: float | None = None) -> tuple[DomainExcursion, ...]:
+    """Rows of ``domain`` (``planning.domain.SurrogateDomain``) that the knots ``posture_rad`` (K, 4)
+    with contacts ``d_back_m``, ``d_thigh_m`` leave by more than ``tol`` (default ``paths.ACCEPT_SCALED``,
+    what a converged solve accepts), worst first by how far outside."""
+    from transfer_planner.human.mechanics import support_conditioning
+    from transfer_planner.human.posture import posture_to_q
+    from transfer_planner.planning.paths import ACCEPT_SCALED
+
+    tol = ACCEPT_SCALED if tol is None else tol
+    P = np.asarray(posture_rad, dtype=float)
+    K = P.shape[0]
+    values = {"alpha_rad": P[:, 0], "theta_h_rad": P[:, 1], "theta_k_rad": P[:, 2], "theta_n_rad": P[:, 3],
+              "d_back_m": np.full(K, float(d_back_m)), "d_thigh_m": np.full(K, float(d_thigh_m))}
+    rows = [(f"surrogate/domain[box] {k}", values[k], lo, hi, "m" if k.startswith("d_") else "rad")
+            for k, (lo, hi) in domain.box.items() if k in values]
+    rows.append(("surrogate/domain theta_h - alpha", P[:, 1] - P[:, 0], *domain.thigh_elevation, "rad"))
+    rows.append(("surrogate/domain theta_h - theta_k", P[:, 1] - P[:, 2], -math.inf, domain.max_hip_minus_knee, "rad"))
+    if domain.min_conditioning > 0:
+        q = posture_to_q(P[:, 0], P[:, 1], P[:, 2], P[:, 3])
+        rows.append(("surrogate/domain support_conditioning", support_conditioning(human, q, d_back_m, d_thigh_m),
+                     domain.min_conditioning, math.inf, "1"))
+    found = []
+    for row, v, lo, hi, unit in rows:
+        outside = np.maximum(lo - v, v - hi)
+        k = int(np.argmax(outside))
+        if outside[k] > tol:
+            found.append((float(outside[k]), DomainExcursion(row, float(v[k]), float(lo), float(hi), unit, k)))
+    return tuple(e for _, e in sorted(found, key=lambda x: -x[0]))
+
+
+@dataclass(frozen=True, slots=True)
+class BaselineComparison:
+    """A baseline against the plan under the same reference closure (``versus_plan``).
+
+    ``beats_plan``: the baseline holds under the closure and its peak back pressure is lower than
+    the plan's by more than ``recheck_tolerance``'s 1 Pa; ``reason`` says why (``None`` when it does
+    not beat the plan); ``domain_excursions``: the baseline's rows outside the plan's surrogate domain.
+    """
+
+    baseline: str
+    closure: str
+    beats_plan: bool
+    baseline_peak_back_Pa: float
+    plan_peak_back_Pa: float
+    reason: str | None
+    domain_excursions: tuple[DomainExcursion, ...] = ()
+
+    def warning(self) -> str | None:
+        """The line the plan's report carries when the baseline beats the plan, else ``None``."""
+        if not self.beats_plan:
+            return None
+        return (f"the {self.baseline} baseline beats the plan under the {self.closure} closure "
+                f"(peak back {self.baseline_peak_back_Pa / 1e3:.3f} vs {self.plan_peak_back_Pa / 1e3:.3f} kPa, "
+                f"{self.plan_peak_back_Pa - self.baseline_peak_back_Pa:.3g} Pa lower): {self.reason}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"closure": self.closure, "beats_plan": self.beats_plan,
+                "baseline_peak_back_kPa": self.baseline_peak_back_Pa * 1e-3, "plan_peak_back_kPa": self.plan_peak_back_Pa * 1e-3,
+                "reason": self.reason, "domain_excursions": [e.to_dict() for e in self.domain_excursions]}
+
+
+def versus_plan(baseline: Baseline, nlp: PlanNLP, result: PlanResult, plan_reference: ReferenceCheck | None = None, *,
+                plan_feasible: bool = True) -> tuple[Baseline, BaselineComparison]:
+    """Compare a re-checked ``baseline`` with the plan (``nlp``, ``result``) under the baseline's
+    reference closure (the module docstring). ``plan_reference``: the plan's own re-check with that
+    closure (computed when ``None``). Returns the baseline with ``extra["versus_plan"]`` (what
+    ``plan.json``'s baselines section shows) and the comparison."""
+    if baseline.reference is None:
+        raise ValueError(f"baseline {baseline.name!r} has no reference re-check to compare with the plan")
+    from transfer_planner.planning.domain import surrogate_domain
+    from transfer_planner.planning.paths import default_closure
+
+    problem = nlp.problem
+    ref = baseline.reference
+    if plan_reference is None or plan_reference.closure != ref.closure:
+        plan_reference = reference_check(nlp, result)
+    if plan_reference.closure != ref.closure:
+        raise ValueError(f"the plan is re-checked with {plan_reference.closure!r}, the baseline with {ref.closure!r}")
+    network = problem.friction_ratio is None and problem.patient_mode == "cooperative"
+    o = baseline.result.optimum
+    excursions = () if not network else domain_excursions(surrogate_domain(problem.weights, problem.human, problem.mu),
+                                                            problem.human, o.posture_rad, o.d_back_m, o.d_thigh_m)
+    b_peak, p_peak = ref.peak_back_pressure_Pa, plan_reference.peak_back_pressure_Pa
+    beats = bool(ref.holds and b_peak < p_peak - recheck_tolerance(problem)["Pa"])
+    reason = None
+    if beats:
+        why = []
+        if not plan_feasible:
+            why.append("the plan itself is infeasible")
+        if excursions:
+            why.append("it leaves the surrogate's training domain, which the planner may not: "
+                       + "; ".join(e.text() for e in excursions))
+        own = "its worst model's" if problem.variants else f"its own closure's ({type(default_closure(problem)).__name__})"
+        model_error = abs(result.peak_back_pressure_Pa - p_peak)
+        if not why or problem.variants or model_error >= 0.5 * (p_peak - b_peak):  # much of the gap, or nothing else
+            why.append(f"the plan minimizes {own} peak back pressure, {result.peak_back_pressure_Pa / 1e3:.2f} kPa, "
+                       f"not the {ref.closure} closure's ({p_peak / 1e3:.2f} kPa; max |squeeze change| "
+                       f"{plan_reference.max_squeeze_change_N:.1f} N)"
+                       + (f"; binding at the plan: {', '.join(result.binding)}" if result.binding else ""))
+        reason = "; ".join(why)
+    comparison = BaselineComparison(baseline=baseline.name, closure=ref.closure, beats_plan=beats, baseline_peak_back_Pa=b_peak,
+                                    plan_peak_back_Pa=p_peak, reason=reason, domain_excursions=excursions)
+    return dataclasses.replace(baseline, extra=baseline.extra | {"versus_plan": comparison.to_dict()}), comparison

@@ -7,13 +7,15 @@ spline: ``between.check_between_knots``, its failures in ``violated`` as
 model, ``between_knots/<group>@<variant>``), the re-check with the reference closure
 (``baselines.reference_check``: the reference recruitment model; the passive hip for a passive
 patient), the two baselines (``baselines.textbook_baseline``,
-``baselines.friction_ratio_baseline``), the per-knot table (``report.knot_table``) and the
+``baselines.friction_ratio_baseline``; where the latter beats the plan under the reference closure,
+``baselines.versus_plan`` says why in the plan's warnings), the per-knot table (``report.knot_table``) and the
 contact heatmap along the plan's posture path (``gridcheck.contact_heatmap``), each timed.
 Writing files is the CLI's job (``cli.plan``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,6 +26,7 @@ from transfer_planner.planning.baselines import (
     friction_ratio_baseline,
     reference_check,
     textbook_baseline,
+    versus_plan,
     violations,
 )
 from transfer_planner.planning.between import PREFIX, BetweenKnotCheck, check_between_knots
@@ -102,6 +105,10 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
     if result.success and not violated:  # else infeasible already, and its squeeze is not the closure's
         for suffix, check in (("", between), *((f"@{k}", c) for k, c in variants.items())):
             violated |= {PREFIX + name + suffix: check.margins[name] for name in check.violated}
+    notes = tuple(f"between knots{' (' + k + ')' if k else ''}: {w}"
+                  for k, check in (("", between), *variants.items()) for w in check.warnings)
+    if notes:  # the network's domain left between the knots: a model-validity warning (between.py)
+        result = dataclasses.replace(result, warnings=(*result.warnings, *notes))
     feasible = bool(result.success and not violated)
     t = time.perf_counter()
     table = knot_table(nlp, result)
@@ -116,7 +123,10 @@ def run_plan(problem: PlanProblem, settings: PlanSettings, *, warm_start=None, b
         found["textbook"] = textbook_baseline(nlp, settings)
         timings["baseline_textbook"] = time.perf_counter() - t
         t = time.perf_counter()
-        found["friction_ratio"] = friction_ratio_baseline(problem, settings)
+        found["friction_ratio"], versus = versus_plan(friction_ratio_baseline(problem, settings), nlp, result, ref,
+                                                      plan_feasible=feasible)
+        if versus.beats_plan:  # never silently: plan.json's warnings and the CLI summary say so, and why
+            result = dataclasses.replace(result, warnings=(*result.warnings, versus.warning()))
         timings["baseline_friction_ratio"] = time.perf_counter() - t
     heat = None
     if heatmap_cells:
