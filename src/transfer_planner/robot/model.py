@@ -334,25 +334,162 @@ def limits_path_for(urdf_path) -> Path:
     return p.with_name(p.stem + ".limits.yaml")
 
 
-def _parse_urdf(path: Path):
-    import yourdfpy  # local import: parsing is done once, at load time
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfLimit:
+    lower: float | None
+    upper: float | None
+    velocity: float | None
+    effort: float | None
 
-    try:  # yourdfpy logs XML errors itself (and then fails obscurely): check the XML first
-        ElementTree.parse(path)
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfJoint:
+    name: str
+    type: str | None
+    parent: str
+    child: str
+    origin: np.ndarray | None  # (4, 4) T_parent_joint, None when the URDF gives no <origin>
+    axis: np.ndarray  # (3,) as written (URDF default 1 0 0)
+    limit: _UrdfLimit | None
+    mimic: str | None  # the joint a <mimic> follows
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfInertial:
+    mass: float
+    origin: np.ndarray | None  # (4, 4) T_link_com
+    inertia: np.ndarray  # (3, 3) about the centre of mass, inertial-frame axes, kg.m^2
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfCylinder:
+    origin: np.ndarray | None  # (4, 4) T_link_cylinder
+    radius: float
+    length: float
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfLink:
+    name: str
+    inertial: _UrdfInertial | None
+    collision_cylinders: tuple[_UrdfCylinder, ...]
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _UrdfRobot:
+    name: str
+    links: tuple[_UrdfLink, ...]
+    joints: tuple[_UrdfJoint, ...]
+
+
+def _parse_urdf(path: Path) -> _UrdfRobot:
+    """Read the elements of a URDF the model uses (URDF 1.0 defaults), with ``xml.etree``.
+
+    Only what :func:`load_robot` needs is read: links (inertial, collision cylinders), joints
+    (type, parent, child, origin, axis, limit, mimic); visuals, materials and meshes are ignored,
+    so no mesh or scene-graph library is imported.
+    """
+    try:
+        root = ElementTree.parse(path).getroot()
     except ElementTree.ParseError as exc:
         raise InputError("urdf", str(path), f"is not valid XML: {str(exc).splitlines()[0]}") from None
-    yourdfpy_logger = logging.getLogger("yourdfpy")
-    level = yourdfpy_logger.level
-    yourdfpy_logger.setLevel(logging.CRITICAL + 1)  # our InputError is the one message
+    if root.tag != "robot":
+        raise InputError("urdf", str(path), f"not a readable URDF (root element <{root.tag}>, expected <robot>)")
+    return _UrdfRobot(name=_attribute(root, "name", "robot", path),
+                      links=tuple(_parse_link(e, path) for e in root.findall("link")),
+                      joints=tuple(_parse_joint(e, path) for e in root.findall("joint")))
+
+
+def _attribute(element, key: str, where: str, path: Path) -> str:
+    value = element.get(key)
+    if value is None:
+        raise InputError(f"{where}.{key}", None, f"missing in {path.name}: not a readable URDF")
+    return value
+
+
+def _number(text: str | None, field: str, default: float | None = None) -> float | None:
+    if text is None:
+        return default
     try:
-        urdf = yourdfpy.URDF.load(
-            str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-        )
-    except Exception as exc:  # yourdfpy raises many types (lxml, URDFError, ...)
-        raise InputError("urdf", str(path), f"not a readable URDF ({type(exc).__name__}: {exc})".splitlines()[0]) from None
-    finally:
-        yourdfpy_logger.setLevel(level)
-    return urdf.robot
+        return float(text)
+    except ValueError:
+        raise InputError(field, text, "expected a number") from None
+
+
+def _numbers(text: str, field: str, n: int) -> np.ndarray:
+    parts = text.split()
+    try:
+        values = np.array([float(v) for v in parts])
+    except ValueError:
+        raise InputError(field, text, f"expected {n} numbers") from None
+    if values.shape != (n,):
+        raise InputError(field, text, f"expected {n} numbers")
+    return values
+
+
+def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw, ``R = Rz(yaw) Ry(pitch) Rx(roll)``, shape (3, 3)."""
+    si, sj, sk = np.sin(roll), np.sin(pitch), np.sin(yaw)
+    ci, cj, ck = np.cos(roll), np.cos(pitch), np.cos(yaw)
+    cc, cs, sc, ss = ci * ck, ci * sk, si * ck, si * sk
+    return np.array([[cj * ck, sj * sc - cs, sj * cc + ss],
+                     [cj * sk, sj * ss + cc, sj * cs - sc],
+                     [-sj, cj * si, cj * ci]])
+
+
+def _parse_origin(element, where: str) -> np.ndarray | None:
+    """``<origin xyz rpy>`` as a (4, 4) transform (None without the element)."""
+    if element is None:
+        return None
+    T = np.eye(4)
+    T[:3, :3] = _rpy_matrix(*_numbers(element.get("rpy", "0 0 0"), f"{where}.origin.rpy", 3))
+    T[:3, 3] = _numbers(element.get("xyz", "0 0 0"), f"{where}.origin.xyz", 3)
+    return T
+
+
+def _parse_link(element, path: Path) -> _UrdfLink:
+    name = _attribute(element, "name", "link", path)
+    inertial = None
+    e = element.find("inertial")
+    if e is not None:
+        m, i = e.find("mass"), e.find("inertia")
+        if m is None or i is None:
+            raise InputError(f"{name}.inertial", "no <mass>" if m is None else "no <inertia>",
+                             f"an <inertial> needs <mass> and <inertia> in {path.name}")
+        mass = _number(m.get("value"), f"{name}.inertial.mass", 0.0)
+        inertia = np.empty((3, 3))
+        for (r, c), key in np.ndenumerate(np.array([["ixx", "ixy", "ixz"], ["ixy", "iyy", "iyz"], ["ixz", "iyz", "izz"]])):
+            inertia[r, c] = _number(i.get(key), f"{name}.inertial.inertia.{key}", 1.0 if r == c else 0.0)
+        inertial = _UrdfInertial(mass=mass, origin=_parse_origin(e.find("origin"), f"{name}.inertial"), inertia=inertia)
+    cylinders = []
+    for c in element.findall("collision"):
+        cylinder = c.find("geometry/cylinder")
+        if cylinder is not None:
+            cylinders.append(_UrdfCylinder(
+                origin=_parse_origin(c.find("origin"), f"{name}.collision"),
+                radius=_number(_attribute(cylinder, "radius", f"{name}.collision.cylinder", path), f"{name}.collision.cylinder.radius"),
+                length=_number(_attribute(cylinder, "length", f"{name}.collision.cylinder", path), f"{name}.collision.cylinder.length")))
+    return _UrdfLink(name=name, inertial=inertial, collision_cylinders=tuple(cylinders))
+
+
+def _parse_joint(element, path: Path) -> _UrdfJoint:
+    name = _attribute(element, "name", "joint", path)
+    ends = {}
+    for end in ("parent", "child"):
+        e = element.find(end)
+        if e is None:
+            raise InputError(f"{name}.{end}", None, f"missing in {path.name}: every joint names its parent and child link")
+        ends[end] = _attribute(e, "link", f"{name}.{end}", path)
+    axis = element.find("axis")
+    limit = element.find("limit")
+    mimic = element.find("mimic")
+    return _UrdfJoint(
+        name=name, type=element.get("type"), parent=ends["parent"], child=ends["child"],
+        origin=_parse_origin(element.find("origin"), name),
+        axis=_numbers(axis.get("xyz", "1 0 0") if axis is not None else "1 0 0", f"{name}.axis", 3),
+        limit=None if limit is None else _UrdfLimit(**{k: _number(limit.get(k), f"{name}.limit.{k}")
+                                                       for k in ("lower", "upper", "velocity", "effort")}),
+        mimic=None if mimic is None else (mimic.get("joint") or "?"))
 
 
 def _topological_nodes(robot, path: Path):
@@ -363,7 +500,7 @@ def _topological_nodes(robot, path: Path):
         if joint.type not in JOINT_TYPES:
             raise InputError(f"{joint.name}.type", joint.type, f"supported joint types are {JOINT_TYPES}")
         if joint.mimic is not None:
-            raise InputError(f"{joint.name}.mimic", joint.mimic.joint, "mimic joints are not supported")
+            raise InputError(f"{joint.name}.mimic", joint.mimic, "mimic joints are not supported")
         children.setdefault(joint.parent, []).append(joint)
         child_links.add(joint.child)
     roots = [name for name in links if name not in child_links]
@@ -382,15 +519,14 @@ def _topological_nodes(robot, path: Path):
 
 
 def _pad_spec(side: str, frame: str, link, path: Path) -> PadSpec:
-    cyl = [c for c in (link.collisions or []) if c.geometry is not None and c.geometry.cylinder is not None]
+    cyl = link.collision_cylinders
     if len(cyl) != 1:
         raise InputError(f"pads.{side}", frame, f"pad link needs exactly one collision cylinder in {path.name}")
     origin = np.eye(4) if cyl[0].origin is None else np.asarray(cyl[0].origin, dtype=float)
     axis = origin[:3, :3] @ np.array([0.0, 0.0, 1.0])  # URDF cylinders lie along their local z
     if abs(abs(axis[0]) - 1.0) > 1e-3 or np.linalg.norm(origin[:3, 3]) > 1e-9:
         raise InputError(f"pads.{side}", frame, "pad cylinder must be centred on the frame and lie along its +x axis")
-    return PadSpec(side=side, frame=frame, radius_m=float(cyl[0].geometry.cylinder.radius),
-                   length_m=float(cyl[0].geometry.cylinder.length))
+    return PadSpec(side=side, frame=frame, radius_m=float(cyl[0].radius), length_m=float(cyl[0].length))
 
 
 class _Strict(pydantic.BaseModel):
