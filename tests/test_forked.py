@@ -45,3 +45,19 @@ def test_child_does_not_repeat_the_parents_output():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout == "before after {'a': b'x'}\n" and r.stderr == ""
+
+
+def test_call_value_equals_the_parents_and_errors_come_back():
+    import numpy as np
+
+    data = np.random.default_rng(0).normal(size=50_000)  # a picklable value larger than a pipe buffer
+    job = forked.BackgroundCall(lambda: {"sum": float(data.sum()), "rows": data[::7], "lines": ("a", "b")})
+    value = job.result()
+    assert value["sum"] == float(data.sum()) and np.array_equal(value["rows"], data[::7]) and value["lines"] == ("a", "b")
+
+    def fails():
+        raise KeyError("world pair")
+
+    with pytest.raises((RuntimeError, KeyError), match="world pair"):
+        forked.BackgroundCall(fails, what="the world check").result()
+    assert forked.BackgroundCall(lambda: 3, background=False).result() == 3

@@ -1,11 +1,13 @@
-"""Draw files in a forked child process while the parent computes on (``plan``'s figures).
+"""Draw files, or compute a value, in a forked child process while the parent computes on (``plan``'s
+figures and world check).
 
-``BackgroundFiles(jobs)`` forks a child that calls each job ``fn(path)`` with a path in its own
+``BackgroundCall(fn)`` forks a child that calls ``fn()`` and sends its (picklable) value back
+through a pipe; ``result()`` waits for it or raises the child's error. ``BackgroundFiles(jobs)`` forks a child that calls each job ``fn(path)`` with a path in its own
 temporary folder and sends the files' bytes back through a pipe; ``result()`` waits for them
 (``name -> bytes``) or raises the child's error. The child inherits the parent's memory, so a job
 may use anything the parent computed (CasADi functions included) without pickling it; it writes
 nothing the parent sees but the bytes, so where and how the files are written stays the parent's
-job. Where ``fork`` is not available, or this process may use only one CPU, the jobs run in
+job. For both: where ``fork`` is not available, or this process may use only one CPU, the jobs run in
 ``result()`` instead, in the parent, with the same result.
 """
 
@@ -18,7 +20,7 @@ import traceback
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-__all__ = ["BackgroundFiles"]
+__all__ = ["BackgroundCall", "BackgroundFiles"]
 
 
 def _render(jobs: Mapping[str, Callable[[Path], object]]) -> dict[str, bytes]:
@@ -38,14 +40,14 @@ def _can_fork() -> bool:
     return cpus >= 2 and "fork" in multiprocessing.get_all_start_methods()
 
 
-class BackgroundFiles:
-    """Files ``name -> fn(path)`` drawn in a forked child (see the module docstring)."""
+class BackgroundCall:
+    """``fn()`` computed in a forked child (see the module docstring); ``what`` names it in errors."""
 
-    def __init__(self, jobs: Mapping[str, Callable[[Path], object]], *, background: bool = True) -> None:
-        """``background=False``: no child (nothing to overlap with); ``result()`` runs the jobs."""
-        self._jobs = dict(jobs)
+    def __init__(self, fn: Callable[[], object], *, what: str = "a background job", background: bool = True) -> None:
+        """``background=False``: no child (nothing to overlap with); ``result()`` calls ``fn``."""
+        self._fn, self._what = fn, what
         self._proc = self._conn = None
-        if self._jobs and background and _can_fork():
+        if background and _can_fork():
             import multiprocessing
 
             ctx = multiprocessing.get_context("fork")
@@ -58,7 +60,7 @@ class BackgroundFiles:
 
     def _child(self, conn) -> None:
         try:
-            conn.send(("ok", _render(self._jobs)))
+            conn.send(("ok", self._fn()))
         except OSError as exc:  # the environment (disk full, ...): the parent raises it as such
             conn.send(("oserror", str(exc)))
         except BaseException as exc:  # a bug: the parent reports it with the child's traceback
@@ -66,10 +68,10 @@ class BackgroundFiles:
         finally:
             conn.close()
 
-    def result(self) -> dict[str, bytes]:
-        """The files' bytes, ``name -> bytes`` (waits for the child; runs the jobs here without one)."""
+    def result(self):
+        """``fn()``'s value (waits for the child; calls ``fn`` here without one)."""
         if self._proc is None:
-            return _render(self._jobs)
+            return self._fn()
         try:
             kind, value = self._conn.recv()
         except EOFError:
@@ -79,6 +81,20 @@ class BackgroundFiles:
         if kind == "oserror":
             raise OSError(value)
         if kind != "ok":
-            raise RuntimeError(f"drawing {', '.join(self._jobs)} failed in the background process: "
-                               f"{value or f'it ended with exit code {self._proc.exitcode} before sending its files'}")
+            raise RuntimeError(f"{self._what} failed in the background process: "
+                               f"{value or f'it ended with exit code {self._proc.exitcode} before sending its result'}")
         return value
+
+
+class BackgroundFiles(BackgroundCall):
+    """Files ``name -> fn(path)`` drawn in a forked child (see the module docstring)."""
+
+    def __init__(self, jobs: Mapping[str, Callable[[Path], object]], *, background: bool = True) -> None:
+        """``background=False``: no child (nothing to overlap with); ``result()`` runs the jobs."""
+        self._jobs = dict(jobs)
+        super().__init__(lambda: _render(self._jobs), what=f"drawing {', '.join(self._jobs)}",
+                         background=background and bool(self._jobs))
+
+    def result(self) -> dict[str, bytes]:
+        """The files' bytes, ``name -> bytes`` (waits for the child; runs the jobs here without one)."""
+        return super().result()
