@@ -180,10 +180,12 @@ def run(args: argparse.Namespace) -> int:
     files = ["plan.json", "resolved_scenario.yaml"]
     figures = [] if args.no_figures else list(FIGURES)
     overlap = not args.no_trajectory and problem.with_robot and run_.feasible  # a trajectory will be built meanwhile
-    drawing = _plan_figures_in_background(run_, problem, overlap) if figures else None
+    drawing = _plan_figures_in_background(run_, problem, with_path=overlap) if figures else None
     transfer = _build_trajectory(args, scenario, problem, run_)
     if transfer.written:
         files.append(TRAJECTORY_FILE)
+    robot = problem.placement.robot if problem.with_robot else None
+    world_job = _world_report_in_background(case, transfer.trajectory, robot)  # while the files below are made
     if transfer.trajectory is not None and not args.no_figures:
         figures += [*TRAJECTORY_FIGURES, REPORT_FILE]
         drawing_trajectory = _trajectory_figures_in_background(transfer, problem)  # while report.html is written
@@ -194,10 +196,6 @@ def run(args: argparse.Namespace) -> int:
                            warm_start_other=warm_other,
                            baselines_skipped=None if args.baselines else "not computed: pass --baselines")
     payload["trajectory"] = transfer.payload
-    from transfer_planner.cli.verify import world_report
-
-    world = world_report(case, transfer.trajectory, problem.placement.robot if problem.with_robot else None)  # issue 15: a report
-    payload["world"] = world.payload
     with out.staged() as stage:
         if transfer.trajectory is not None:
             from transfer_planner.timing.csvio import write_trajectory
@@ -214,10 +212,13 @@ def run(args: argparse.Namespace) -> int:
             from transfer_planner.io import write_bytes_atomic
             from transfer_planner.planning import plots
 
-            plots.path_figure(stage / "path.png", run_.table, feasible=run_.feasible)
+            if not overlap:  # drawn here while the child draws the other two
+                plots.path_figure(stage / "path.png", run_.table, feasible=run_.feasible)
             drawn = drawing.result() | (drawing_trajectory.result() if REPORT_FILE in figures else {})
             for name, data in drawn.items():
                 write_bytes_atomic(stage / name, data)
+        world = _world_result(world_job)  # issue 15: a report
+        payload["world"] = world.payload
         write_text_atomic(stage / "resolved_scenario.yaml", scenario.to_yaml())
         write_json_atomic(stage / "plan.json", payload)
     if args.json:
@@ -229,18 +230,49 @@ def run(args: argparse.Namespace) -> int:
     return 0 if run_.feasible and transfer.ok and not world.blocks else EXIT_INFEASIBLE
 
 
-def _plan_figures_in_background(run_, problem, background: bool):
-    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``) while
-    the parent builds the trajectory (``background``; else drawn when asked for, in the parent);
-    the parent draws ``path.png`` itself, later."""
+def _plan_figures_in_background(run_, problem, with_path: bool):
+    """``snapshots.png`` and ``contact_heatmap.png`` drawn in a forked process (``forked``) while the
+    parent goes on; with ``with_path`` (the parent builds the trajectory meanwhile) ``path.png`` too,
+    else the parent draws ``path.png`` itself, in the meantime."""
     from transfer_planner.forked import BackgroundFiles
     from transfer_planner.planning import plots
 
-    return BackgroundFiles({
+    jobs = {
         "snapshots.png": lambda p: plots.snapshot_figure(p, run_.nlp, run_.result, run_.table, feasible=run_.feasible),
         "contact_heatmap.png": lambda p: plots.heatmap_figure(p, run_.heatmap, run_.result.optimum,
                                                               limit_kPa=problem.pressure_limit_Pa["back"] / 1e3,
-                                                              feasible=run_.feasible)}, background=background)
+                                                              feasible=run_.feasible)}
+    if with_path:
+        jobs["path.png"] = lambda p: plots.path_figure(p, run_.table, feasible=run_.feasible)
+    return BackgroundFiles(jobs)
+
+
+def _world_report_in_background(case, trajectory, robot):
+    """``cli.verify.world_report`` of the trajectory, computed in a forked process (``forked``) while
+    the parent writes the other files; without a trajectory (nothing to check) in the parent.
+    What comes back: the report's payload, lines and verdict, or the ``InputError`` it raised."""
+    from transfer_planner.cli.verify import world_report
+    from transfer_planner.forked import BackgroundCall
+
+    def job():
+        try:
+            w = world_report(case, trajectory, robot)
+        except InputError as exc:  # re-raised in the parent (exit 2)
+            return ("input_error", exc.field, exc.value, exc.allowed)
+        return ("ok", w.payload, w.lines, w.blocks)
+
+    return BackgroundCall(job, what="the world check", background=trajectory is not None and robot is not None)
+
+
+def _world_result(job):
+    """The ``cli.verify.WorldReport`` of ``_world_report_in_background`` (its InputError raised here)."""
+    from transfer_planner.cli.verify import WorldReport
+
+    kind, *rest = job.result()
+    if kind == "input_error":
+        raise InputError(*rest)
+    payload, lines, blocks = rest
+    return WorldReport(payload, lines, blocks)
 
 
 def _trajectory_figures_in_background(transfer, problem):
