@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -219,27 +218,18 @@ def placed_vertices(geometries, R, t) -> tuple[np.ndarray, np.ndarray]:
     return tris, np.concatenate(verts, axis=1)
 
 
-GEOMETRY_TOLERANCE_M = 1e-9
-"""Sizes of a moving shape may differ between frames by this much (round-off of the lengths), m."""
-
-
-def _sizes(g) -> tuple[float, float, float]:
-    if isinstance(g, Box):
-        return tuple(g.half_extents_m)
-    return (g.radius_m, getattr(g, "half_length_m", 0.0), 0.0)
-
-
 def _person(world, human, q_h, offset) -> tuple[np.ndarray, np.ndarray]:
-    """The person's meshes along postures ``q_h`` (m, 6), the patient plane translated by ``offset`` (m, 3)."""
-    people = dataclasses.replace(world, human=human)
-    shapes = [people.person_shapes(q) for q in q_h]
-    geometries = tuple(s.geometry for s in shapes[0])
-    sizes = np.array([[_sizes(s.geometry) for s in frame] for frame in shapes])
-    if np.max(np.abs(sizes - sizes[0]), initial=0.0) > GEOMETRY_TOLERANCE_M:  # the body's measures do not move
-        raise ValueError("the person's shapes changed their geometry between frames")
-    R = np.array([[s.pose.rotation for s in frame] for frame in shapes])
-    t = np.array([[s.pose.translation_m for s in frame] for frame in shapes]) + offset[:, None, :]
-    return placed_vertices(geometries, R, t)
+    """The person's meshes along postures ``q_h`` (m, 6), the patient plane translated by ``offset`` (m, 3).
+
+    ``world.body.body_motion`` places every frame at once (the shapes ``world.person_shapes`` gives
+    frame by frame, the sizes fixed by the body's measures)."""
+    from transfer_planner.world.body import body_motion
+
+    motion = body_motion(human, q_h, world.plane)
+    R, t = motion.rotations, motion.translations_m + offset[:, None, :]
+    if not np.allclose(R @ np.swapaxes(R, -1, -2), np.eye(3), atol=1e-9) or np.any(np.linalg.det(R) < 0):
+        raise ValueError("the person's shape rotations must be proper orthonormal matrices")
+    return placed_vertices(motion.geometries, R, t)
 
 
 def build_scene3d(trajectory, index, *, world, robot, human) -> Scene3D:
