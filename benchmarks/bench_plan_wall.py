@@ -1,9 +1,11 @@
 """Wall time of ``transfer-planner plan`` and each part's share, against a baseline commit in the same run.
 
-Run: ``python benchmarks/bench_plan_wall.py [--baseline-src /tmp/plan-baseline/src] [--repeats 3]
-[--scenario scenarios/forces_default.yaml]`` (one BLAS thread; the machine is shared and noisy:
+Run: ``python benchmarks/bench_plan_wall.py [--baseline-src /tmp/plan-baseline/src] [--previous-src DIR]
+[--repeats 3] [--scenario scenarios/forces_default.yaml]`` (one BLAS thread; the machine is shared and noisy:
 read the ratios). The baseline tree is another checkout of this package, e.g.
-``git worktree add /tmp/plan-baseline c6bb2e7`` (the code before the speed-up of issue 17 §4).
+``git worktree add /tmp/plan-baseline c6bb2e7`` (the code before the speed-up of issue 17 §4);
+``--previous-src`` adds a third tree, e.g. the state before the latest speed pass
+(``mkdir /tmp/plan-previous && git archive 3aa4c5a src | tar -x -C /tmp/plan-previous``).
 
 Each run is a fresh ``python`` process (cold imports) running the CLI on ``PYTHONPATH=<src>``;
 the two trees alternate, run by run. Configurations, each cold and warm (``--warm-start`` from
@@ -28,9 +30,11 @@ process, by wrapping the functions that do each part (present in both trees):
 * ``baselines``: ``textbook_baseline`` + ``friction_ratio_baseline`` (their own guesses and IPOPT
   runs included);
 * ``trajectory``: ``timing.transfer.build_transfer``; ``verification``: ``verify_transfer``;
-* ``figures``: the five PNG figures (in this tree four are drawn by forked processes while the
-  parent builds the trajectory and writes ``report.html``: what is counted is the parent's own
-  drawing plus its wait for theirs); ``report``: ``report.html``;
+* ``figures``: the five PNG figures (in this tree all five, with ``--no-trajectory`` two, are drawn
+  by forked processes while the parent builds the trajectory and writes ``report.html``: what is
+  counted is the parent's own drawing plus its wait for theirs); ``report``: ``report.html``;
+* ``world``: the world check of the trajectory (``cli.verify.world_report``; in this tree computed
+  by a forked process while ``report.html`` is written: the parent's wait for it);
 * ``writing``: plan.json, resolved_scenario.yaml, trajectory.csv (serialization and atomic write);
 * ``other``: the rest of the driver's time (argument parsing, summary, staging folder).
 
@@ -52,7 +56,7 @@ import time  # noqa: E402
 _T0 = time.perf_counter()
 
 PARTS = ("startup", "imports", "setup", "guesses", "ipopt", "checks", "baselines", "trajectory", "verification", "figures",
-         "report", "writing", "other")
+         "report", "world", "writing", "other")
 
 # (module, attribute) -> part: where each part's work is looked up at call time
 _WRAP = {
@@ -76,6 +80,8 @@ _WRAP = {
     ("transfer_planner.timing.plots", "contacts_figure"): "figures",
     ("transfer_planner.forked", "BackgroundFiles.result"): "figures",  # waiting for the figures drawn in parallel
     ("transfer_planner.report", "write_report"): "report",
+    ("transfer_planner.cli.verify", "world_report"): "world",  # in the parent (the trees before the fork)
+    ("transfer_planner.cli.plan", "_world_result"): "world",  # this tree: the wait for the forked world check
     ("transfer_planner.io", "write_json_atomic"): "writing",
     ("transfer_planner.io", "write_text_atomic"): "writing",
     ("transfer_planner.timing.csvio", "write_trajectory"): "writing",
@@ -200,6 +206,7 @@ def main() -> None:
     here = os.path.dirname(os.path.abspath(__file__))
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--baseline-src", default="/tmp/plan-baseline/src", help="src/ folder of the baseline checkout")
+    p.add_argument("--previous-src", help="src/ folder of a third tree (e.g. before the latest speed pass)")
     p.add_argument("--src", default=os.path.join(os.path.dirname(here), "src"), help="src/ folder of this tree")
     p.add_argument("--scenario", default=os.path.join(os.path.dirname(here), "scenarios", "forces_default.yaml"))
     p.add_argument("--repeats", type=int, default=3)
@@ -207,11 +214,12 @@ def main() -> None:
     if not os.path.isdir(os.path.join(args.baseline_src, "transfer_planner")):
         raise SystemExit(f"--baseline-src {args.baseline_src}: no transfer_planner package there "
                          "(git worktree add /tmp/plan-baseline c6bb2e7)")
-    trees = {"baseline": args.baseline_src, "this": args.src}
+    trees = {"baseline": args.baseline_src, **({"previous": args.previous_src} if args.previous_src else {}), "this": args.src}
+    compared = tuple(trees)
     configs = {  # name -> (extra flags, trees)
-        "plan": ([], ("baseline", "this")),
+        "plan": ([], compared),
         "plan --baselines": (["--baselines"], ("this",)),
-        "plan --no-trajectory": (["--no-trajectory"], ("baseline", "this")),
+        "plan --no-trajectory": (["--no-trajectory"], compared),
     }
     results: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -228,12 +236,12 @@ def main() -> None:
                         runs[tree].append(_one(trees[tree], argv, tmp))
                 results[(name, mode)] = runs
     print(f"scenario {args.scenario}; medians of {args.repeats} fresh processes per tree, alternating; "
-          f"baseline = {args.baseline_src}")
+          f"baseline = {args.baseline_src}" + (f"; previous = {args.previous_src}" if args.previous_src else ""))
     for (name, mode), runs in results.items():
         med = {t: statistics.median(r["wall_s"] for r in rs) for t, rs in runs.items()}
         line = f"\n== {name} ({mode}): " + ", ".join(f"{t} {v:.2f} s" for t, v in med.items())
-        if len(med) == 2:
-            line += f"; baseline / this = {med['baseline'] / med['this']:.2f}x"
+        for other in (t for t in med if t != "this"):
+            line += f"; {other} / this = {med[other] / med['this']:.2f}x"
         print(line)
         print(f"   {'part':<13}" + "".join(f"{t:>12}" for t in runs))
         for part in PARTS:
