@@ -1,7 +1,7 @@
 """Wall time of ``transfer-planner plan`` and each part's share, against a baseline commit in the same run.
 
 Run: ``python benchmarks/bench_plan_wall.py [--baseline-src /tmp/plan-baseline/src] [--previous-src DIR]
-[--repeats 3] [--scenario scenarios/forces_default.yaml]`` (one BLAS thread; the machine is shared and noisy:
+[--repeats 3] [--scenario FILE]`` (one BLAS thread; the machine is shared and noisy:
 read the ratios). The baseline tree is another checkout of this package, e.g.
 ``git worktree add /tmp/plan-baseline c6bb2e7`` (the code before the speed-up of issue 17 §4);
 ``--previous-src`` adds a third tree, e.g. the state before the latest speed pass
@@ -187,6 +187,8 @@ def _one(src: str, argv: list[str], tmp: str) -> dict:
         raise SystemExit(f"run failed ({proc.returncode}): {' '.join(argv)}\n{proc.stderr[-2000:]}")
     with open(out_json, encoding="utf-8") as fh:
         rec = json.load(fh)
+    if rec["rc"] not in (0, 3):
+        raise SystemExit(f"run failed (exit {rec['rc']}): {' '.join(argv)}\n{proc.stderr[-2000:]}")
     rec["wall_s"] = wall
     rec["parts_s"]["startup"] = wall - rec["driver_s"]
     out = argv[argv.index("--out") + 1]
@@ -208,7 +210,8 @@ def main() -> None:
     p.add_argument("--baseline-src", default="/tmp/plan-baseline/src", help="src/ folder of the baseline checkout")
     p.add_argument("--previous-src", help="src/ folder of a third tree (e.g. before the latest speed pass)")
     p.add_argument("--src", default=os.path.join(os.path.dirname(here), "src"), help="src/ folder of this tree")
-    p.add_argument("--scenario", default=os.path.join(os.path.dirname(here), "scenarios", "forces_default.yaml"))
+    p.add_argument("--scenario", help="one scenario for every tree (default: each tree's own "
+                                      "scenarios/forces_default.yaml, next to its src/: the README's main command of that tree)")
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args()
     if not os.path.isdir(os.path.join(args.baseline_src, "transfer_planner")):
@@ -216,6 +219,10 @@ def main() -> None:
                          "(git worktree add /tmp/plan-baseline c6bb2e7)")
     trees = {"baseline": args.baseline_src, **({"previous": args.previous_src} if args.previous_src else {}), "this": args.src}
     compared = tuple(trees)
+
+    def scenario_of(tree: str) -> str:
+        return args.scenario or os.path.join(os.path.dirname(os.path.abspath(trees[tree])), "scenarios", "forces_default.yaml")
+
     configs = {  # name -> (extra flags, trees)
         "plan": ([], compared),
         "plan --baselines": (["--baselines"], ("this",)),
@@ -230,12 +237,12 @@ def main() -> None:
                     for tree in which:  # alternate the trees, run by run
                         cold_out = os.path.join(tmp, f"{tree}-{name.replace(' ', '_')}-cold")
                         out = cold_out if mode == "cold" else os.path.join(tmp, f"{tree}-{name.replace(' ', '_')}-warm")
-                        argv = ["plan", args.scenario, "--out", out, *flags]
+                        argv = ["plan", scenario_of(tree), "--out", out, *flags]
                         if mode == "warm":
                             argv += ["--warm-start", os.path.join(cold_out, "plan.json")]
                         runs[tree].append(_one(trees[tree], argv, tmp))
                 results[(name, mode)] = runs
-    print(f"scenario {args.scenario}; medians of {args.repeats} fresh processes per tree, alternating; "
+    print(f"scenario {args.scenario or 'each tree: ' + ', '.join(scenario_of(t) for t in trees)}; medians of {args.repeats} fresh processes per tree, alternating; "
           f"baseline = {args.baseline_src}" + (f"; previous = {args.previous_src}" if args.previous_src else ""))
     for (name, mode), runs in results.items():
         med = {t: statistics.median(r["wall_s"] for r in rs) for t, rs in runs.items()}
