@@ -235,8 +235,10 @@ def _plan_figures_in_background(run_, problem, with_path: bool):
     parent goes on; with ``with_path`` (the parent builds the trajectory meanwhile) ``path.png`` too,
     else the parent draws ``path.png`` itself, in the meantime."""
     from transfer_planner.forked import BackgroundFiles
+    from transfer_planner.io import pyplot
     from transfer_planner.planning import plots
 
+    pyplot()  # imported once, here: the child inherits it (the parent needs it anyway, for path.png or via toppra)
     jobs = {
         "snapshots.png": lambda p: plots.snapshot_figure(p, run_.nlp, run_.result, run_.table, feasible=run_.feasible),
         "contact_heatmap.png": lambda p: plots.heatmap_figure(p, run_.heatmap, run_.result.optimum,
