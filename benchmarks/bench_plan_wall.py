@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_plan_wall.py [--baseline-src /tmp/plan-baseline/s
 read the ratios). The baseline tree is another checkout of this package, e.g.
 ``git worktree add /tmp/plan-baseline c6bb2e7`` (the code before the speed-up of issue 17 §4);
 ``--previous-src`` adds a third tree, e.g. the state before the latest speed pass
-(``mkdir /tmp/plan-previous && git archive 3aa4c5a src | tar -x -C /tmp/plan-previous``).
+(``mkdir /tmp/plan-previous && git archive 3aa4c5a src scenarios | tar -x -C /tmp/plan-previous``).
 
 Each run is a fresh ``python`` process (cold imports) running the CLI on ``PYTHONPATH=<src>``;
 the two trees alternate, run by run. Configurations, each cold and warm (``--warm-start`` from
