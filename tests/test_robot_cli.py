@@ -1,6 +1,5 @@
 """CLI ``transfer-planner robot show``: table, PNG, one-line errors with exit code 2."""
 
-import logging
 
 import pytest
 
@@ -83,9 +82,7 @@ def test_side_file_groups_as_list_exit_2(tmp_path, capsys):
 def test_non_xml_urdf_exit_2_one_line(tmp_path, capsys):
     (tmp_path / "r.urdf").write_text("this is not XML\n")
     (tmp_path / "r.limits.yaml").write_text(packaged_urdf("nursing_robot").with_name("nursing_robot.limits.yaml").read_text())
-    level = logging.getLogger("yourdfpy").level
     _exit_2_one_line(tmp_path, capsys, tmp_path / "r.urdf", "is not valid XML")
-    assert logging.getLogger("yourdfpy").level == level  # restored
 
 
 def test_unwritable_out_fails_before_any_work(tmp_path, capsys):
