@@ -30,3 +30,19 @@ def median_wall_cpu(fn, repeats: int, setup=None) -> tuple[float, float]:
         wall.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
     return statistics.median(wall), statistics.median(cpu)
+
+
+def print_results(res: dict) -> None:
+    """One aligned ``key  value`` line per result (floats to 4 significant digits)."""
+    width = max(len(k) for k in res)
+    for key, value in res.items():
+        print(f"{key:<{width}}  {value:.4g}" if isinstance(value, float) else f"{key:<{width}}  {value}")
+
+
+def write_json(path: str | None, res: dict) -> None:
+    """The results as a JSON file, when ``--json PATH`` was given."""
+    if path:
+        import json
+
+        with open(path, "w") as fh:
+            json.dump(res, fh, indent=2)

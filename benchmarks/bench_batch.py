@@ -39,7 +39,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -48,7 +47,7 @@ import time  # noqa: E402
 from concurrent.futures import ThreadPoolExecutor  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _timing import median_time  # noqa: E402
+from _timing import median_time, print_results, write_json  # noqa: E402
 
 GRID = ["d_b=0.15:0.45:81", "d_t=0.1:0.35:81", "hip=60:120:31"]
 
@@ -288,15 +287,8 @@ def main(argv=None) -> int:
         res["memory_1e8"] = memory_probe(GRID_1E8, 4, args.threads, figures=True)
 
     res["load_average_after"] = os.getloadavg()
-    width = max(len(k) for k in res)
-    for key, value in res.items():
-        if isinstance(value, float):
-            print(f"{key:<{width}}  {value:.4g}")
-        else:
-            print(f"{key:<{width}}  {value}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=2)
+    print_results(res)
+    write_json(args.json, res)
     return 0
 
 

@@ -19,13 +19,12 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import logging  # noqa: E402
 import statistics  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
-from _timing import median_wall_cpu  # noqa: E402
+from _timing import median_wall_cpu, write_json  # noqa: E402
 
 GRID = ["d_b=0.15:0.45:64", "d_t=0.1:0.35:64", "hip=60:120:64"]
 
@@ -88,9 +87,7 @@ def main(argv=None) -> int:
         print(f"{size:>7} {n:>6} {e:>10.3g} {r:>10.3g} {ec:>11.3g} {rc:>10.3g} {ms:>21.2f}")
     for key in [k for k in res if k.startswith(("chunk_", "store_")) and not isinstance(res[k], dict)]:
         print(f"{key}: {res[key]:.3g}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=2)
+    write_json(args.json, res)
     return 0
 
 

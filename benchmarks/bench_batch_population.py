@@ -23,12 +23,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import logging  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 
-from _timing import median_wall_cpu  # noqa: E402
+from _timing import median_wall_cpu, print_results, write_json  # noqa: E402
 
 GRID = ["d_b_frac=0.25:0.75:21", "d_t_frac=0.25:0.85:21", "hip=60:110:6"]
 
@@ -109,12 +108,8 @@ def main(argv=None) -> int:
     res["population_rows_per_cpu_s_contexts_built"] = pop.n_rows / statistics.median(times)
     res["load_average_after"] = os.getloadavg()
 
-    width = max(len(k) for k in res)
-    for key, value in res.items():
-        print(f"{key:<{width}}  {value:.4g}" if isinstance(value, float) else f"{key:<{width}}  {value}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=2)
+    print_results(res)
+    write_json(args.json, res)
     return 0
 
 

@@ -86,8 +86,8 @@ class Sphere:
 
 
 @dataclass(frozen=True, slots=True)
-class Capsule:
-    """Segment of length ``2·half_length_m`` along local ``z``, swept by a sphere of ``radius_m``."""
+class _AlongZ:
+    """A round primitive along local ``z``: ``radius_m`` and ``half_length_m`` (positive, m)."""
 
     radius_m: float
     half_length_m: float
@@ -98,15 +98,13 @@ class Capsule:
 
 
 @dataclass(frozen=True, slots=True)
-class Cylinder:
+class Capsule(_AlongZ):
+    """Segment of length ``2·half_length_m`` along local ``z``, swept by a sphere of ``radius_m``."""
+
+
+@dataclass(frozen=True, slots=True)
+class Cylinder(_AlongZ):
     """Flat-ended cylinder along local ``z``, length ``2·half_length_m``."""
-
-    radius_m: float
-    half_length_m: float
-
-    def __post_init__(self):
-        object.__setattr__(self, "radius_m", _positive("radius_m", self.radius_m))
-        object.__setattr__(self, "half_length_m", _positive("half_length_m", self.half_length_m))
 
 
 @dataclass(frozen=True, slots=True)
