@@ -21,6 +21,7 @@ from transfer_planner.world.body import (
     regressions,
     rest_on_surface,
 )
+from transfer_planner.world.collision import coal_geometry
 from transfer_planner.world.shapes import Box, Capsule, Cylinder, Sphere
 
 # ---- regressions -----------------------------------------------------------------------------
@@ -88,16 +89,9 @@ PLANE = PatientPlane(plane_x_m=0.55, hip_y_m=0.0, head_side=1)
 
 
 def _coal(shape):
-    g = shape.geometry
-    if isinstance(g, Box):
-        geom = coal.Box(*(2 * h for h in g.half_extents_m))
-    elif isinstance(g, Capsule):
-        geom = coal.Capsule(g.radius_m, 2 * g.half_length_m)
-    elif isinstance(g, Cylinder):
-        geom = coal.Cylinder(g.radius_m, 2 * g.half_length_m)
-    else:
-        geom = coal.Sphere(g.radius_m)
-    return geom, coal.Transform3s(np.array(shape.pose.rotation), np.array(shape.pose.translation_m))
+    """coal geometry and placement of a ``world.shapes`` shape (the package's conversion, checked in
+    test_world_collision.py)."""
+    return coal_geometry(shape.geometry), coal.Transform3s(np.array(shape.pose.rotation), np.array(shape.pose.translation_m))
 
 
 def _distance(a, b):

@@ -26,9 +26,9 @@ from transfer_planner.world import check as world_check
 from transfer_planner.world.body import PatientPlane, body_shapes
 from transfer_planner.world.check import WorldStatus, check_transfer_world, contact_windows
 from transfer_planner.world.clearance import trajectory_clearances
-from transfer_planner.world.collision import robot_collision_model, standard_pairs
+from transfer_planner.world.collision import coal_geometry, robot_collision_model, standard_pairs
 from transfer_planner.world.scene import build_scene
-from transfer_planner.world.shapes import Box, Capsule, Cylinder, Pose, Shape, Sphere
+from transfer_planner.world.shapes import Box, Pose, Shape
 
 RATE_HZ = 50.0
 """A coarser control rate than the default 100 Hz keeps the fixture cheap; the check is the same."""
@@ -57,17 +57,9 @@ def default():
 
 
 def _coal(shape: Shape):
-    g = shape.geometry
-    if isinstance(g, Box):
-        geom = coal.Box(*(2.0 * h for h in g.half_extents_m))
-    elif isinstance(g, Capsule):
-        geom = coal.Capsule(g.radius_m, 2.0 * g.half_length_m)
-    elif isinstance(g, Cylinder):
-        geom = coal.Cylinder(g.radius_m, 2.0 * g.half_length_m)
-    else:
-        assert isinstance(g, Sphere)
-        geom = coal.Sphere(g.radius_m)
-    return geom, coal.Transform3s(np.array(shape.pose.rotation), np.array(shape.pose.translation_m))
+    """coal geometry and placement of a ``world.shapes`` shape (the package's conversion, checked in
+    test_world_collision.py)."""
+    return coal_geometry(shape.geometry), coal.Transform3s(np.array(shape.pose.rotation), np.array(shape.pose.translation_m))
 
 
 def _direct_distance(case, traj, name: str, time_s: float, scenario=None, extra=()) -> float:

@@ -328,7 +328,7 @@ def check_transfer_world(case_or_scenario, trajectory, robot, *, clearance_m: fl
     """
     from transfer_planner.world.clearance import trajectory_clearances
     from transfer_planner.world.collision import DeclaredContact, ShapePair, robot_collision_model, standard_pairs
-    from transfer_planner.world.scene import build_scene, intended_contacts
+    from transfer_planner.world.scene import build_scene
 
     t_start = time.perf_counter()
     if not (isinstance(clearance_m, (int, float)) and math.isfinite(clearance_m) and clearance_m >= 0.0):
@@ -337,11 +337,10 @@ def check_transfer_world(case_or_scenario, trajectory, robot, *, clearance_m: fl
     if trajectory.layout.n_robot != robot.n_dof or not trajectory.layout.with_human:
         raise InputError("trajectory", f"{trajectory.layout.n_robot} robot columns", f"expected {robot.n_dof} robot joints "
                          f"of {robot.name} and the patient's coordinates")
-    scene = build_scene(scenario)
+    scene = build_scene(scenario, robot=robot)
     rc = robot_collision_model(robot)
-    pads = {s: robot.pads[s].frame for s in ("left", "right")}
     world = tuple(scene.shapes) + tuple(extra_shapes)
-    intended = intended_contacts(pads, scene.plane.head_side, set(scene.names), set(scene.names))
+    intended = scene.intended
     for c in intended:  # the declared names must be this robot's and this scene's shapes
         for name in (c.first, c.second):
             if name.startswith("robot.") and name not in rc.names:

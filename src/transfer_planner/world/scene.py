@@ -126,13 +126,15 @@ def intended_contacts(pad_links: dict[str, str], head_side: int, chair_names, be
     return tuple(out)
 
 
-def build_scene(scenario_or_case) -> Scene:
-    """The ``Scene`` of a validated ``Scenario`` or of a prepared ``case.Case`` (then with its human and robot)."""
+def build_scene(scenario_or_case, robot=None) -> Scene:
+    """The ``Scene`` of a validated ``Scenario`` or of a prepared ``case.Case`` (then with its human and
+    robot); ``robot``: the robot whose pads the declared contacts name (default: the case's, or the
+    scenario's)."""
     case = scenario_or_case if hasattr(scenario_or_case, "scenario") else None
     scenario = case.scenario if case is not None else scenario_or_case
     beds, chairs = bed_shapes(scenario), chair_shapes(scenario)
     shapes = (floor_shape(),) + beds + chairs
-    robot = getattr(case, "robot", None)
+    robot = robot if robot is not None else getattr(case, "robot", None)
     if robot is None and scenario.robot is not None and scenario.robot.urdf is not None:
         from transfer_planner.case import prepare_robot  # another robot: its own pad link names
 
